@@ -8,4 +8,4 @@ $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends \
   build-essential cmake \
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev \
-  libopenmesh-dev catch2
+  libopenmesh-dev catch2 python3

@@ -1,0 +1,833 @@
+#!/usr/bin/env python3
+"""Runs injective_param's benchmark: every case in its own process, every result re-certified.
+
+    python3 bench/run.py [--subset smoke|full|scaling|all] [--time-limit S] [--jobs N]
+                         [--cli PATH] [--ip-corpus PATH] [--corpus-dir DIR] [--out DIR]
+                         [--build-corpus] [--filter REGEX] [--max-vertices N] [--update-readme]
+    python3 bench/run.py --check-only RUN_DIR      re-certify the output files of an earlier run
+
+Per case: `injective-param solve MESH CONSTRAINTS -o out.obj --report report.json --svg out.svg
+--time-limit S --quiet` (killed S + 30 s after its start if still running), peak memory from
+os.wait4's ru_maxrss, then `injective-param check MESH CONSTRAINTS out.obj --json` in a separate
+process. A case succeeds when both exit 0; when they disagree the case fails and the
+disagreement is recorded and printed. A crash, a kill or a hang is a failure with its reason and
+never stops the run.
+
+Writes OUT/<run>/ (cases/<id>/{out.obj, report.json, check.json, solve.log, out.svg if failed},
+results.csv, summary.json, summary.md, plots) and copies results.csv to OUT/latest.csv and the
+summary and plots to OUT/. --update-readme also copies them to bench/latest/ (committed) and
+rewrites the text between `<!-- bench:begin -->` and `<!-- bench:end -->` in bench/README.md
+and README.md.
+
+Exit status: 0 when every case was certified, 3 when some case was not, 1 on a setup error.
+"""
+
+import argparse
+import concurrent.futures
+import csv
+import datetime
+import json
+import math
+import os
+import platform
+import re
+import resource
+import shlex
+import shutil
+import signal
+import statistics
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import bench_plots  # noqa: E402
+import make_corpus  # noqa: E402
+
+REPO = make_corpus.REPO
+STAGES = ["init", "similarity_fit", "scaffold", "move", "flip_removal", "remesh", "sd_optimizer"]
+BUCKETS = [("<1k", 0, 1000), ("1k-10k", 1000, 10000), ("10k-100k", 10000, 100000), (">100k", 100000, math.inf)]
+TARGET_SUCCESS = 0.998
+TARGET_MEDIAN_S = 1.0
+TARGET_SLOPE = 1.2
+BEGIN_MARK, END_MARK = "<!-- bench:begin -->", "<!-- bench:end -->"
+PUBLISH_DIR = REPO / "bench" / "latest"
+
+CASE_FIELDS = ["case_id", "set", "smoke", "source", "making", "disk_id", "level", "regime", "replicate", "seed", "detail",
+               "vertices", "faces", "constraints"]
+RESULT_FIELDS = (CASE_FIELDS +
+                 ["success", "failure_kind", "failure_reason", "disagreement", "solve_exit", "solve_signal",
+                  "check_exit", "solver_certified", "checker_certified", "killed", "stopped_by_time",
+                  "time_limit", "wall_seconds", "solver_seconds", "cpu_seconds", "check_seconds", "peak_rss_mb",
+                  "flips_after_move", "remesh_rounds", "initial_energy", "energy", "energy_ratio",
+                  "checker_energy", "flipped", "degenerate", "boundary_intersections", "constraints_satisfied",
+                  "max_relative_constraint_residual"]
+                 + [f"t_{s}" for s in STAGES] + ["t_other"] + [f"it_{s}" for s in STAGES]
+                 + ["out_obj", "disk_file", "constraints_file"])
+
+_active = set()            # process groups of running children, killed on Ctrl-C
+_active_lock = threading.Lock()
+
+
+def log(message):
+    print(message, flush=True)
+
+
+# ---------------------------------------------------------------- processes
+
+def run_process(command, log_path, timeout, rss_helper=None):
+    """Runs command in its own session with stdout+stderr to log_path; SIGKILLs its process
+    group after `timeout` seconds. Returns a dict: code (exit code, or -signal), wall, rss_mb,
+    cpu (user + sys seconds, None if unknown), killed. With rss_helper (ip-peak-rss) the peak RSS
+    is the command's own; without it, os.wait4's value is floored at this runner's size."""
+    usage_file = Path(str(log_path) + ".rusage")
+    if usage_file.exists():
+        usage_file.unlink()
+    full = ([str(rss_helper), str(usage_file)] if rss_helper else []) + [str(c) for c in command]
+    with open(log_path, "wb") as out:
+        started = time.monotonic()
+        proc = subprocess.Popen(full, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True)
+        with _active_lock:
+            _active.add(proc.pid)
+        killed = threading.Event()
+
+        def kill():
+            killed.set()
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        timer = threading.Timer(timeout, kill)
+        timer.daemon = True
+        timer.start()
+        try:
+            while True:
+                try:
+                    _, status, usage = os.wait4(proc.pid, 0)
+                    break
+                except InterruptedError:
+                    continue
+        finally:
+            timer.cancel()
+            with _active_lock:
+                _active.discard(proc.pid)
+        wall = time.monotonic() - started
+        proc.returncode = os.waitstatus_to_exitcode(status)   # already reaped; keep Popen from waiting again
+    result = {"code": proc.returncode, "wall": wall, "rss_mb": usage.ru_maxrss / 1024.0,
+              "cpu": usage.ru_utime + usage.ru_stime, "killed": killed.is_set()}
+    if rss_helper:
+        values = {}
+        try:
+            for token in usage_file.read_text().split():
+                key, _, value = token.partition("=")
+                values[key] = value
+            usage_file.unlink()
+        except OSError:
+            pass
+        if values:
+            sig = int(values["signal"])
+            result.update(code=-sig if sig else int(values["exit"]), rss_mb=int(values["maxrss_kb"]) / 1024.0,
+                          cpu=float(values["user_s"]) + float(values["sys_s"]))
+        else:   # the helper itself was killed (timeout): its numbers are lost
+            result.update(rss_mb=None, cpu=None)
+            if not killed.is_set() and proc.returncode == 127:
+                result["code"] = 127
+    return result
+
+
+def kill_active():
+    with _active_lock:
+        for pid in list(_active):
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+
+def signal_name(code):
+    try:
+        return signal.Signals(-code).name
+    except ValueError:
+        return f"signal {-code}"
+
+
+def last_lines(path, count=3, limit=400):
+    try:
+        lines = [line.strip() for line in Path(path).read_text(errors="replace").splitlines() if line.strip()]
+    except OSError:
+        return ""
+    text = " | ".join(lines[-count:])
+    return text[-limit:]
+
+
+def load_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def one_line(text, limit=300):
+    text = " ".join(str(text).split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def certificate_problem(cert):
+    """What the checker objects to, in a few words."""
+    if not cert:
+        return "no certificate"
+    parts = []
+    for key in ("flipped", "degenerate", "boundary_intersections", "non_finite_vertices", "nested_loops"):
+        if cert.get(key):
+            parts.append(f"{key}={cert[key]}")
+    if cert.get("simple_boundary") is False and "boundary_intersections" not in " ".join(parts):
+        parts.append("boundary not simple")
+    if cert.get("constraints_satisfied") is False:
+        parts.append(f"constraints missed (worst relative residual {cert.get('max_relative_constraint_residual')})")
+    return ", ".join(parts) or "not certified"
+
+
+# ---------------------------------------------------------------- one case
+
+def run_case(case, corpus_dir, run_dir, cli, time_limit, grace, rss_helper):
+    case_dir = run_dir / "cases" / case["case_id"]
+    if case_dir.exists():
+        shutil.rmtree(case_dir)
+    case_dir.mkdir(parents=True)
+    mesh = corpus_dir / case["disk_file"]
+    constraints = corpus_dir / case["constraints_file"]
+    out_obj, report_path, svg = case_dir / "out.obj", case_dir / "report.json", case_dir / "out.svg"
+    command = [str(cli), "solve", str(mesh), str(constraints), "-o", str(out_obj), "--report", str(report_path),
+               "--svg", str(svg), "--time-limit", f"{time_limit:g}", "--quiet"]
+    (case_dir / "command.txt").write_text(shlex.join(command) + "\n")
+    proc = run_process(command, case_dir / "solve.log", time_limit + grace, rss_helper)
+    code, wall, rss, killed = proc["code"], proc["wall"], proc["rss_mb"], proc["killed"]
+
+    r = {k: case.get(k, "") for k in CASE_FIELDS}
+    r.update(disk_file=case["disk_file"], constraints_file=case["constraints_file"], time_limit=time_limit,
+             solve_exit=code if code >= 0 else "", solve_signal=signal_name(code) if code < 0 else "",
+             killed=int(killed), wall_seconds=round(wall, 4), peak_rss_mb="" if rss is None else round(rss, 1),
+             cpu_seconds="" if proc["cpu"] is None else round(proc["cpu"], 4),
+             out_obj=str(out_obj.relative_to(run_dir)) if out_obj.exists() else "")
+    report = load_json(report_path) if code in (0, 2) else None
+    if report:
+        stages = report.get("stages") or []
+        totals, iterations, other = {}, {}, 0.0
+        for st in stages:
+            name, seconds = st.get("stage"), st.get("seconds") or 0.0
+            if name in STAGES:
+                totals[name] = totals.get(name, 0.0) + seconds
+                iterations[name] = iterations.get(name, 0) + (st.get("iterations") or 0)
+            else:
+                other += seconds
+        for s in STAGES:
+            r[f"t_{s}"] = round(totals[s], 6) if s in totals else ""
+            r[f"it_{s}"] = iterations.get(s, "")
+        r["t_other"] = round(other, 6) if other else ""
+        r["stopped_by_time"] = int(any(st.get("stopped_by_time") for st in stages))
+        r["solver_seconds"] = report.get("seconds", "")
+        r["solver_certified"] = int(bool(report.get("success")))
+        for key in ("flips_after_move", "remesh_rounds", "initial_energy", "energy"):
+            r[key] = report.get(key, "")
+        e, e0 = report.get("energy"), report.get("initial_energy")
+        if isinstance(e, (int, float)) and isinstance(e0, (int, float)) and e0 > 0:
+            r["energy_ratio"] = e / e0
+
+    cert = None
+    if out_obj.exists():
+        check_json = case_dir / "check.json"
+        check_cmd = [str(cli), "check", str(mesh), str(constraints), str(out_obj), "--json"]
+        started = time.monotonic()
+        with open(check_json, "wb") as out:
+            try:
+                proc = subprocess.run(check_cmd, stdout=out, stderr=subprocess.PIPE,
+                                      timeout=max(120.0, time_limit + grace), start_new_session=True)
+                check_code, check_err = proc.returncode, proc.stderr.decode(errors="replace")
+            except subprocess.TimeoutExpired:
+                check_code, check_err = "timeout", "the checker did not finish"
+        r["check_seconds"] = round(time.monotonic() - started, 4)
+        r["check_exit"] = check_code
+        cert = load_json(check_json)
+        if cert:
+            r["checker_certified"] = int(bool(cert.get("success")))
+            r["checker_energy"] = cert.get("sd_energy", "")
+            for key in ("flipped", "degenerate", "boundary_intersections", "max_relative_constraint_residual"):
+                r[key] = cert.get(key, "")
+            r["constraints_satisfied"] = int(bool(cert.get("constraints_satisfied")))
+        elif check_code not in (0, 2):
+            r["check_error"] = one_line(check_err)
+    check_code = r.get("check_exit", "")
+
+    # ---- verdict
+    kind, reason, disagreement = "", "", []
+    if killed:
+        tail = last_lines(case_dir / "solve.log", 1)
+        kind, reason = "timeout", (f"killed after {time_limit + grace:g} s: the solver ignored its "
+                                   f"{time_limit:g} s time limit" + (f"; log: {tail}" if tail else ""))
+    elif code < 0:
+        tail = last_lines(case_dir / "solve.log")
+        kind, reason = "crash", f"crashed: {signal_name(code)}" + (f"; log: {tail}" if tail else "")
+    elif code == 1:
+        kind, reason = "bad_input", f"solver exit 1 (bad input): {last_lines(case_dir / 'solve.log')}"
+    elif code not in (0, 2):
+        kind, reason = "crash", f"solver exit {code}: {last_lines(case_dir / 'solve.log')}"
+    elif report is None:
+        tail = last_lines(case_dir / "solve.log")
+        kind, reason = "no_report", f"solver exit {code} but no readable report" + (f"; log: {tail}" if tail else "")
+    elif not out_obj.exists():
+        kind, reason = "no_output", f"solver exit {code} but no out.obj written"
+    elif code == 2:
+        message = one_line(report.get("message", "no message"))
+        kind = "time_limit" if r.get("stopped_by_time") else "not_certified"
+        reason = (f"time limit {time_limit:g} s reached: " if kind == "time_limit" else "") + message
+        if check_code == 0:
+            kind = "disagreement"
+            disagreement.append("the solver exited 2 but the checker certifies its out.obj")
+    if not kind:   # solver exit 0
+        if check_code == 0:
+            pass
+        elif check_code == 2:
+            kind = "disagreement"
+            reason = f"the solver exited 0 but the checker rejects out.obj: {certificate_problem(cert)}"
+            disagreement.append("solver certified, checker rejects")
+        else:
+            kind = "check_error"
+            reason = f"the checker failed (exit {check_code}): {r.get('check_error', '')}"
+    if report is not None and code in (0, 2) and bool(report.get("success")) != (code == 0):
+        disagreement.append(f"the report says success={report.get('success')} but the solver exited {code}")
+    if cert is not None and check_code in (0, 2) and bool(cert.get("success")) != (check_code == 0):
+        disagreement.append(f"check --json says success={cert.get('success')} but check exited {check_code}")
+    r["success"] = int(kind == "" and not disagreement)
+    if disagreement and not kind:
+        kind = "disagreement"
+    if disagreement:
+        reason = (reason + " " if reason else "") + "[DISAGREEMENT: " + "; ".join(disagreement) + "]"
+    r["failure_kind"], r["failure_reason"], r["disagreement"] = kind, reason, int(bool(disagreement))
+    r.pop("check_error", None)
+    if r["success"] and svg.exists():
+        svg.unlink()   # pictures are kept for failed cases only
+    return {k: r.get(k, "") for k in RESULT_FIELDS}
+
+
+# ---------------------------------------------------------------- statistics
+
+def num(value):
+    if value in ("", None):
+        return None
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return None
+    return v if math.isfinite(v) else None
+
+
+def case_time(r):
+    """The time a case took: the solver's own total (report "seconds"), or, when the solver left no
+    report (killed, crashed), the wall time until it ended."""
+    t = num(r["solver_seconds"])
+    return t if t is not None else num(r["wall_seconds"])
+
+
+def median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
+def rate_block(rows):
+    n, ok = len(rows), sum(1 for r in rows if r["success"])
+    return {"cases": n, "certified": ok, "failed": n - ok, "success_rate": (ok / n) if n else None}
+
+
+def fit_loglog(points):
+    """Least squares of log10 t on log10 n: (slope, intercept), or None with < 2 points."""
+    pts = [(math.log10(n), math.log10(t)) for n, t in points if n and t and n > 0 and t > 0]
+    if len(pts) < 2 or len({x for x, _ in pts}) < 2:
+        return None
+    mx = sum(x for x, _ in pts) / len(pts)
+    my = sum(y for _, y in pts) / len(pts)
+    sxx = sum((x - mx) ** 2 for x, _ in pts)
+    slope = sum((x - mx) * (y - my) for x, y in pts) / sxx
+    return slope, my - slope * mx
+
+
+def machine_description():
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem = None
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal:"):
+                mem = round(int(line.split()[1]) / 1024 / 1024, 1)
+    except OSError:
+        pass
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return {"nproc": os.cpu_count(), "usable_cpus": usable, "cpu_model": cpu, "memory_gb": mem,
+            "kernel": platform.release(), "python": platform.python_version(), "hostname": platform.node()}
+
+
+def sha256(path):
+    return make_corpus.sha256(path)
+
+
+def summarize(rows, info):
+    for r in rows:
+        r["success"] = int(r["success"])
+    corpus = [r for r in rows if r["set"] == "corpus"]
+    scaling_rows = [r for r in rows if r["set"] == "scaling"]
+    summary = dict(info)
+    summary["overall"] = rate_block(rows)
+    summary["corpus"] = rate_block(corpus)
+    summary["scaling_set"] = rate_block(scaling_rows)
+    summary["by_regime"] = {g: rate_block([r for r in corpus if r["regime"] == g]) for g in make_corpus.REGIMES
+                            if any(r["regime"] == g for r in corpus)}
+    summary["by_making"] = {g: rate_block([r for r in corpus if r["making"] == g]) for g in ("as_is", "patch", "cut")
+                            if any(r["making"] == g for r in corpus)}
+    summary["failure_kinds"] = {}
+    for r in rows:
+        if not r["success"]:
+            summary["failure_kinds"][r["failure_kind"]] = summary["failure_kinds"].get(r["failure_kind"], 0) + 1
+    buckets = {}
+    for name, lo, hi in BUCKETS:
+        sel = [r for r in corpus if lo <= int(r["vertices"]) < hi]
+        buckets[name] = {"cases": len(sel),
+                         "median_solver_seconds": median(case_time(r) for r in sel),
+                         "median_wall_seconds": median(num(r["wall_seconds"]) for r in sel),
+                         "median_solver_seconds_certified": median(num(r["solver_seconds"]) for r in sel if r["success"]),
+                         "max_solver_seconds": max((case_time(r) or 0 for r in sel), default=None),
+                         "median_peak_rss_mb": median(num(r["peak_rss_mb"]) for r in sel)}
+    summary["time_by_size"] = buckets
+    summary["energy_ratio_median_by_regime"] = {
+        g: median(num(r["energy_ratio"]) for r in corpus if r["regime"] == g and r["success"])
+        for g in summary["by_regime"]}
+    # scaling: every level whose solve finished (certified or not) has a meaningful time
+    finished = [r for r in scaling_rows if num(r["solver_seconds"]) is not None and r["failure_kind"] not in
+                ("timeout", "crash", "time_limit")]
+    fit = fit_loglog([(int(r["vertices"]), num(r["solver_seconds"])) for r in finished])
+    wall_fit = fit_loglog([(int(r["vertices"]), num(r["wall_seconds"])) for r in finished])
+    summary["scaling"] = {
+        "levels": [{"case_id": r["case_id"], "level": r["level"], "vertices": int(r["vertices"]),
+                    "certified": bool(r["success"]), "solver_seconds": num(r["solver_seconds"]),
+                    "wall_seconds": num(r["wall_seconds"]), "peak_rss_mb": num(r["peak_rss_mb"]),
+                    "stage_seconds": {s: num(r[f"t_{s}"]) for s in STAGES}} for r in scaling_rows],
+        "fit_points": len(finished),
+        "slope": fit[0] if fit else None, "intercept": fit[1] if fit else None,
+        "wall_slope": wall_fit[0] if wall_fit else None,
+        "method": "least squares of log10(solver seconds) on log10(vertices) over the levels whose solve finished"}
+    upto10k = [case_time(r) for r in corpus if int(r["vertices"]) <= 10000]
+    med10k = median(upto10k)
+    succ = summary["corpus"]["success_rate"]
+    summary["targets"] = {
+        "success_rate": {"target": f">= {100 * TARGET_SUCCESS:.1f}% of the full corpus", "value": succ,
+                         "met": None if succ is None or not summary.get("full_corpus") else succ >= TARGET_SUCCESS},
+        "median_seconds_up_to_10k_vertices": {"target": f"< {TARGET_MEDIAN_S:g} s", "value": med10k,
+                                               "cases": len([v for v in upto10k if v is not None]),
+                                               "met": None if med10k is None else med10k < TARGET_MEDIAN_S},
+        "scaling_slope": {"target": f"< {TARGET_SLOPE:g}", "value": summary["scaling"]["slope"],
+                          "met": None if fit is None else fit[0] < TARGET_SLOPE}}
+    summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
+                            "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
+                            "kind": r["failure_kind"], "reason": r["failure_reason"]}
+                           for r in rows if not r["success"]]
+    summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
+                                for r in rows if int(r["disagreement"] or 0)]
+    return summary
+
+
+# ---------------------------------------------------------------- reports
+
+def pct(v):
+    return "—" if v is None else f"{100 * v:.1f}%"
+
+
+def secs(v):
+    return "—" if v is None else (f"{v:.3g} s" if v < 100 else f"{v:.0f} s")
+
+
+def met(flag):
+    return {True: "met", False: "**missed**", None: "not measured"}[flag]
+
+
+def headline(s):
+    t = s["targets"]
+    lines = [f"- success: {pct(s['corpus']['success_rate'])} of {s['corpus']['cases']} corpus cases certified "
+             f"(target ≥ 99.8%: {met(t['success_rate']['met'])})" if s["corpus"]["cases"] else
+             "- success: no corpus cases in this run",
+             f"- median solve time up to 10k vertices: {secs(t['median_seconds_up_to_10k_vertices']['value'])} "
+             f"(target < 1 s: {met(t['median_seconds_up_to_10k_vertices']['met'])})",
+             f"- scaling: log–log slope of solve time against vertex count "
+             f"{'—' if t['scaling_slope']['value'] is None else format(t['scaling_slope']['value'], '.3f')} "
+             f"(target < 1.2: {met(t['scaling_slope']['met'])})"]
+    if s["scaling_set"]["cases"]:
+        lines.append(f"- scaling set: {s['scaling_set']['certified']}/{s['scaling_set']['cases']} levels certified")
+    lines.append(f"- failures: {s['overall']['failed']}"
+                 + (" (" + ", ".join(f"{k}: {v}" for k, v in sorted(s["failure_kinds"].items())) + ")"
+                    if s["failure_kinds"] else "")
+                 + (f"; **{len(s['disagreements'])} solver/checker disagreement(s)**" if s["disagreements"] else
+                    "; solver and checker agree on every case"))
+    return lines
+
+
+def provenance(s):
+    m = s["machine"]
+    return (f"Produced by `{s['command']}` on {s['date']} — {m['cpu_model']}, {m['nproc']} CPU(s), "
+            f"{m['memory_gb']} GB, Linux {m['kernel']}; commit `{s['git_commit']}`; "
+            f"{'serial' if s['jobs'] == 1 else str(s['jobs']) + ' cases in parallel (timings less reliable)'}, "
+            f"time limit {s['time_limit']:g} s per case (scaling {s['scaling_time_limit']:g} s).")
+
+
+def table(header, rows):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return out
+
+
+def summary_markdown(s, plot_prefix="", failures_limit=None):
+    lines = [f"Subset `{s['subset']}`: {s['overall']['cases']} cases. " + provenance(s), ""]
+    lines += headline(s) + [""]
+    if s["by_regime"]:
+        lines += table(["regime", "cases", "certified", "success", "median energy ratio (result / P0)"],
+                       [[g, b["cases"], b["certified"], pct(b["success_rate"]),
+                         "—" if s["energy_ratio_median_by_regime"].get(g) is None
+                         else f"{s['energy_ratio_median_by_regime'][g]:.3g}"]
+                        for g, b in s["by_regime"].items()]) + [""]
+        lines += table(["disk making", "cases", "certified", "success"],
+                       [[g, b["cases"], b["certified"], pct(b["success_rate"])] for g, b in s["by_making"].items()]) + [""]
+        lines += table(["vertices", "cases", "median solve time", "median wall time", "max solve time", "median peak RSS"],
+                       [[name, b["cases"], secs(b["median_solver_seconds"]), secs(b["median_wall_seconds"]),
+                         secs(b["max_solver_seconds"]),
+                         "—" if b["median_peak_rss_mb"] is None else f"{b['median_peak_rss_mb']:.0f} MB"]
+                        for name, b in s["time_by_size"].items() if b["cases"]]) + [""]
+    if s["scaling"]["levels"]:
+        lines += table(["level", "vertices", "certified", "solve time", "wall time", "peak RSS"],
+                       [[lv["level"], lv["vertices"], "yes" if lv["certified"] else "no", secs(lv["solver_seconds"]),
+                         secs(lv["wall_seconds"]),
+                         "—" if lv["peak_rss_mb"] is None else f"{lv['peak_rss_mb']:.0f} MB"]
+                        for lv in s["scaling"]["levels"]]) + [""]
+    if plot_prefix is not None:
+        lines += [f"![time against vertex count per stage]({plot_prefix}time_vs_vertices.svg)", "",
+                  f"![success rate by regime and disk making]({plot_prefix}success_by_regime.svg)", ""]
+        if s["scaling"]["levels"]:
+            lines += [f"![scaling curve]({plot_prefix}scaling.svg)", ""]
+    fails = s["failures"]
+    if fails:
+        shown = fails if failures_limit is None else fails[:failures_limit]
+        lines += [f"Failures ({len(fails)}):", ""]
+        lines += table(["case", "vertices", "constraints", "kind", "reason"],
+                       [[f["case_id"], f["vertices"], f["constraints"], f["kind"], f["reason"].replace("|", "/")]
+                        for f in shown])
+        if len(shown) < len(fails):
+            lines += ["", f"… and {len(fails) - len(shown)} more, all listed in `bench/latest/summary.md`."]
+        lines.append("")
+    else:
+        lines += ["No failures.", ""]
+    return "\n".join(lines)
+
+
+def write_plots(rows, summary, directory):
+    plot_rows = []
+    for r in rows:
+        pr = {"case_id": r["case_id"], "vertices": int(r["vertices"]), "success": bool(r["success"]),
+              "solver_seconds": num(r["solver_seconds"])}
+        for s in STAGES:
+            pr[f"t_{s}"] = num(r[f"t_{s}"])
+        plot_rows.append(pr)
+    corpus_rows = [p for p, r in zip(plot_rows, rows) if r["set"] == "corpus"] or plot_rows
+    title_tail = f"({summary['subset']}, {summary['date'][:10]}, {summary['git_commit'][:12]})"
+    (directory / "time_vs_vertices.svg").write_text(
+        bench_plots.time_vs_vertices(corpus_rows, STAGES, f"Time per stage against vertex count {title_tail}"))
+    groups = [("regime", [(g, b["certified"], b["cases"]) for g, b in summary["by_regime"].items()]),
+              ("disk making", [(g, b["certified"], b["cases"]) for g, b in summary["by_making"].items()])]
+    if summary["scaling_set"]["cases"]:
+        groups.append(("scaling", [("levels", summary["scaling_set"]["certified"], summary["scaling_set"]["cases"])]))
+    groups = [g for g in groups if g[1]]
+    (directory / "success_by_regime.svg").write_text(
+        bench_plots.success_by_group(groups, f"Certified cases {title_tail}"))
+    sc = summary["scaling"]
+    if sc["levels"]:
+        points = [(lv["vertices"], lv["solver_seconds"], lv["certified"]) for lv in sc["levels"]
+                  if lv["solver_seconds"]]
+        stage_points = {s: [(lv["vertices"], lv["stage_seconds"][s]) for lv in sc["levels"] if lv["stage_seconds"][s]]
+                        for s in STAGES}
+        stage_points = {k: v for k, v in stage_points.items() if v}
+        fit = (sc["slope"], sc["intercept"]) if sc["slope"] is not None else None
+        (directory / "scaling.svg").write_text(
+            bench_plots.scaling(points, fit, stage_points, f"Scaling: nefertiti, Loop levels {title_tail}"))
+    elif (directory / "scaling.svg").exists():
+        (directory / "scaling.svg").unlink()
+
+
+def write_csv(path, rows):
+    tmp = path.with_suffix(".part")
+    with open(tmp, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=RESULT_FIELDS, extrasaction="ignore")
+        writer.writeheader()
+        for r in rows:
+            writer.writerow(r)
+    tmp.replace(path)
+
+
+def replace_between_markers(path, text):
+    content = path.read_text()
+    if BEGIN_MARK not in content or END_MARK not in content:
+        raise RuntimeError(f"{path} has no {BEGIN_MARK} ... {END_MARK} section")
+    head, rest = content.split(BEGIN_MARK, 1)
+    _, tail = rest.split(END_MARK, 1)
+    path.write_text(head + BEGIN_MARK + "\n" + text.rstrip() + "\n" + END_MARK + tail)
+
+
+def update_readmes(summary, run_dir):
+    PUBLISH_DIR.mkdir(exist_ok=True)
+    for name in ("summary.md", "summary.json", "time_vs_vertices.svg", "success_by_regime.svg", "scaling.svg"):
+        if (run_dir / name).exists():
+            shutil.copyfile(run_dir / name, PUBLISH_DIR / name)
+        elif (PUBLISH_DIR / name).exists():
+            (PUBLISH_DIR / name).unlink()
+    shutil.copyfile(run_dir / "results.csv", PUBLISH_DIR / "latest.csv")
+    note = ("*Generated by `bench/run.py --update-readme` — do not edit by hand; "
+            "the files are in `bench/latest/`.*")
+    bench_text = "\n".join([note, "", summary_markdown(summary, plot_prefix="latest/", failures_limit=40)])
+    replace_between_markers(REPO / "bench" / "README.md", bench_text)
+    main_text = "\n".join([note, "", f"Subset `{summary['subset']}`, {summary['overall']['cases']} cases. "
+                           + provenance(summary), ""] + headline(summary) + [
+        "", "Per-regime, per-size and scaling tables, the plots and every failure with its reason: "
+        "[bench/README.md](bench/README.md#latest-results), "
+        "[bench/latest/summary.md](bench/latest/summary.md).", "",
+        "![time against vertex count per stage](bench/latest/time_vs_vertices.svg)"])
+    replace_between_markers(REPO / "README.md", main_text)
+    log(f"updated bench/README.md, README.md and {PUBLISH_DIR.relative_to(REPO)}/")
+
+
+def finish(rows, info, run_dir, out_dir, update_readme):
+    summary = summarize(rows, info)
+    write_csv(run_dir / "results.csv", rows)
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    write_plots(rows, summary, run_dir)
+    (run_dir / "summary.md").write_text("# Benchmark summary\n\n" + summary_markdown(summary) + "\n")
+    shutil.copyfile(run_dir / "results.csv", out_dir / "latest.csv")
+    for name in ("summary.json", "summary.md", "time_vs_vertices.svg", "success_by_regime.svg", "scaling.svg"):
+        if (run_dir / name).exists():
+            shutil.copyfile(run_dir / name, out_dir / name)
+        elif (out_dir / name).exists():
+            (out_dir / name).unlink()
+    latest = out_dir / "latest"
+    if latest.is_symlink() or latest.exists():
+        latest.unlink()
+    try:
+        latest.symlink_to(run_dir.name if run_dir.parent == out_dir else run_dir, target_is_directory=True)
+    except OSError:
+        pass
+    if update_readme:
+        update_readmes(summary, run_dir)
+    return summary
+
+
+# ---------------------------------------------------------------- check-only
+
+def check_only(run_dir, cli_arg):
+    run_dir = Path(run_dir).resolve()
+    info = load_json(run_dir / "run_info.json")
+    if not info:
+        print(f"run.py: error: {run_dir} has no run_info.json", file=sys.stderr)
+        return 1
+    cli = Path(cli_arg).resolve() if cli_arg else Path(info["cli"])
+    corpus_dir = Path(info["corpus_dir"])
+    with open(run_dir / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    agree, problems = 0, []
+    for r in rows:
+        out = run_dir / r["out_obj"] if r["out_obj"] else None
+        recorded = int(r["success"])
+        if out is None or not out.exists():
+            if recorded:
+                problems.append(f"{r['case_id']}: recorded certified but has no out.obj")
+            else:
+                agree += 1
+            continue
+        proc = subprocess.run([str(cli), "check", str(corpus_dir / r["disk_file"]),
+                               str(corpus_dir / r["constraints_file"]), str(out)],
+                              capture_output=True, text=True)
+        certified = proc.returncode == 0
+        # a failed case may still hold a certified layout when the solver and checker disagreed
+        expected = recorded or (r["check_exit"] == "0")
+        if certified == bool(expected):
+            agree += 1
+        else:
+            problems.append(f"{r['case_id']}: recorded success={recorded} check_exit={r['check_exit']}, "
+                            f"re-check exit {proc.returncode}")
+    log(f"re-checked {len(rows)} cases of {run_dir}: {agree} agree with the recorded verdicts")
+    for p in problems:
+        log("  MISMATCH " + p)
+    return 0 if not problems else 3
+
+
+# ---------------------------------------------------------------- main
+
+def find_rss_helper(args):
+    if args.rss_helper:
+        return make_corpus.find_tool(args.rss_helper, "ip-peak-rss")
+    if args.ip_corpus and (Path(args.ip_corpus).parent / "ip-peak-rss").is_file():
+        return (Path(args.ip_corpus).parent / "ip-peak-rss").resolve()
+    try:
+        return make_corpus.find_tool(None, "ip-peak-rss", "bench", args.cli_dir)
+    except make_corpus.CorpusError:
+        log("warning: ip-peak-rss not found (build it: cmake --build BUILD --target ip-peak-rss); peak RSS "
+            "falls back to os.wait4, which cannot report less than this runner's own size")
+        return None
+
+
+def select(rows, subset):
+    if subset == "smoke":
+        return [r for r in rows if r["smoke"] == "1"]
+    if subset == "full":
+        return [r for r in rows if r["set"] == "corpus"]
+    if subset == "scaling":
+        return [r for r in rows if r["set"] == "scaling"]
+    return rows
+
+
+def ensure_corpus(args):
+    corpus_dir = Path(args.corpus_dir).resolve()
+    info = load_json(corpus_dir / "corpus_info.json")
+    built = info.get("subset") if info else None
+    manifest = corpus_dir / "manifest.csv"
+    if args.build_corpus or not manifest.exists() or not built or not make_corpus.covers(built, args.subset):
+        need = args.subset
+        if built and not args.build_corpus and built != "smoke" and not make_corpus.covers(args.subset, built):
+            need = "all"   # keep what was there and add what is missing
+        log(f"building the corpus ({need}) in {corpus_dir}")
+        make_corpus.build(need, corpus_dir, args.ip_corpus, args.corpus_jobs, near=args.cli_dir)
+        info = load_json(corpus_dir / "corpus_info.json")
+    with open(manifest) as f:
+        rows = list(csv.DictReader(f))
+    return corpus_dir, info, rows
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--subset", choices=make_corpus.SUBSETS, default="smoke")
+    p.add_argument("--time-limit", type=float, default=120.0, help="seconds per corpus case (default 120)")
+    p.add_argument("--scaling-time-limit", type=float, default=900.0, help="seconds per scaling case (default 900)")
+    p.add_argument("--kill-grace", type=float, default=30.0, help="hard kill this long after the time limit")
+    p.add_argument("--jobs", type=int, default=1, help="cases run at once (default 1: honest timings)")
+    p.add_argument("--cli", help="injective-param executable (default: build/injective-param)")
+    p.add_argument("--ip-corpus", help="ip-corpus executable, for building the corpus")
+    p.add_argument("--rss-helper", help="ip-peak-rss executable (default: next to ip-corpus)")
+    p.add_argument("--corpus-dir", default=str(make_corpus.DEFAULT_CORPUS_DIR))
+    p.add_argument("--corpus-jobs", type=int, default=os.cpu_count() or 1)
+    p.add_argument("--build-corpus", action="store_true", help="rebuild the corpus for the subset first")
+    p.add_argument("--out", default=str(REPO / "bench" / "results"), help="results directory")
+    p.add_argument("--run-name", help="name of the run directory (default: date-time-subset)")
+    p.add_argument("--filter", help="only cases whose id matches this regular expression")
+    p.add_argument("--max-vertices", type=int, help="only cases with at most this many vertices")
+    p.add_argument("--update-readme", action="store_true",
+                   help="publish to bench/latest/ and rewrite the marked sections of bench/README.md, README.md")
+    p.add_argument("--check-only", metavar="RUN_DIR", help="re-certify the outputs of an earlier run")
+    args = p.parse_args(argv)
+
+    try:
+        cli = make_corpus.find_tool(args.cli, "injective-param")
+        args.cli_dir = cli.parent   # ip-corpus and ip-peak-rss are looked for in the same build first
+        if args.check_only:
+            return check_only(args.check_only, str(cli))
+        corpus_dir, corpus_info, manifest_rows = ensure_corpus(args)
+        rss_helper = find_rss_helper(args)
+    except (make_corpus.CorpusError, subprocess.CalledProcessError, OSError) as error:
+        print(f"run.py: error: {error}", file=sys.stderr)
+        return 1
+    cases = select(manifest_rows, args.subset)
+    if args.filter:
+        cases = [c for c in cases if re.search(args.filter, c["case_id"])]
+    if args.max_vertices is not None:
+        cases = [c for c in cases if int(c["vertices"]) <= args.max_vertices]
+    if not cases:
+        print("run.py: error: no case selected", file=sys.stderr)
+        return 1
+
+    out_dir = Path(args.out).resolve()
+    stamp = datetime.datetime.now()
+    run_dir = out_dir / (args.run_name or f"{stamp:%Y%m%d-%H%M%S}-{args.subset}")
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    (run_dir / "cases").mkdir(parents=True)
+    full_corpus = (args.subset in ("full", "all") and not args.filter and args.max_vertices is None)
+    command = "python3 bench/run.py " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
+    info = {"subset": args.subset, "full_corpus": full_corpus, "command": command,
+            "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            "git_commit": make_corpus.git_describe(), "cli": str(cli), "cli_sha256": sha256(cli),
+            "corpus_dir": str(corpus_dir), "corpus": corpus_info, "time_limit": args.time_limit,
+            "scaling_time_limit": args.scaling_time_limit, "kill_grace": args.kill_grace, "jobs": args.jobs,
+            "machine": machine_description(), "filter": args.filter, "max_vertices": args.max_vertices,
+            "peak_rss_method": (f"ip-peak-rss ({rss_helper})" if rss_helper else
+                                "os.wait4 of the solver process (floored at the runner's own resident size: "
+                                f"{resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB)")}
+    (run_dir / "run_info.json").write_text(json.dumps(info, indent=2) + "\n")
+    log(f"{len(cases)} case(s) -> {run_dir} (cli {cli}, {'serial' if args.jobs == 1 else f'{args.jobs} jobs'})")
+
+    results = {}
+    progress = open(run_dir / "results.jsonl", "w")
+    lock = threading.Lock()
+    started = time.monotonic()
+
+    def one(index_case):
+        index, case = index_case
+        limit = args.scaling_time_limit if case["set"] == "scaling" else args.time_limit
+        try:
+            r = run_case(case, corpus_dir, run_dir, cli, limit, args.kill_grace, rss_helper)
+        except Exception as error:   # the runner's own failure on one case must not stop the run
+            r = {k: case.get(k, "") for k in CASE_FIELDS}
+            r.update(success=0, failure_kind="runner_error", failure_reason=f"runner error: {error!r}",
+                     disagreement=0, disk_file=case["disk_file"], constraints_file=case["constraints_file"])
+            r = {k: r.get(k, "") for k in RESULT_FIELDS}
+        with lock:
+            results[index] = r
+            progress.write(json.dumps(r) + "\n")
+            progress.flush()
+            status = "ok  " if r["success"] else "FAIL"
+            t = num(r.get("solver_seconds"))
+            log(f"[{len(results):>3}/{len(cases)}] {status} {case['case_id']:<34} {int(case['vertices']):>7} v "
+                f"{int(case['constraints']):>3} c  {('%.3f s' % t) if t is not None else '-':>9}  "
+                f"wall {float(r.get('wall_seconds') or 0):.2f} s  {r.get('peak_rss_mb', '-')} MB"
+                + (f"  {r['failure_kind']}: {one_line(r['failure_reason'], 140)}" if not r["success"] else ""))
+            if int(r.get("disagreement") or 0):
+                log(f"!!!!!! SOLVER/CHECKER DISAGREEMENT on {case['case_id']}: {r['failure_reason']}")
+        return r
+
+    try:
+        if args.jobs <= 1:
+            for item in enumerate(cases):
+                one(item)
+        else:
+            with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+                list(pool.map(one, enumerate(cases)))
+    except KeyboardInterrupt:
+        kill_active()
+        print("run.py: interrupted; partial results are in " + str(run_dir / "results.jsonl"), file=sys.stderr)
+        return 130
+    finally:
+        progress.close()
+    rows = [results[i] for i in sorted(results)]
+    info["runner_seconds"] = round(time.monotonic() - started, 1)
+    summary = finish(rows, info, run_dir, out_dir, args.update_readme)
+    log("")
+    for line in headline(summary):
+        log(line)
+    log(f"results: {out_dir / 'latest.csv'}, {out_dir / 'summary.json'}, {out_dir / 'summary.md'}; "
+        f"run directory {run_dir} ({info['runner_seconds']} s)")
+    if summary["disagreements"]:
+        log(f"!!!!!! {len(summary['disagreements'])} SOLVER/CHECKER DISAGREEMENT(S): see summary.json 'disagreements'")
+    return 0 if summary["overall"]["failed"] == 0 else 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())
