@@ -765,7 +765,7 @@ def main(argv=None):
     info = {"subset": args.subset, "full_corpus": full_corpus, "command": command,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             "git_commit": make_corpus.git_describe(), "cli": str(cli), "cli_sha256": sha256(cli),
-            "corpus_dir": str(corpus_dir), "corpus": corpus_info, "time_limit": args.time_limit,
+            "corpus_dir": str(corpus_dir), "corpus_build": corpus_info, "time_limit": args.time_limit,
             "scaling_time_limit": args.scaling_time_limit, "kill_grace": args.kill_grace, "jobs": args.jobs,
             "machine": machine_description(), "filter": args.filter, "max_vertices": args.max_vertices,
             "peak_rss_method": (f"ip-peak-rss ({rss_helper})" if rss_helper else
