@@ -46,6 +46,8 @@ struct Pipeline {
   const Options& options;
   StageControl control;
   Result result;
+  RestShape mesh_rest;             // P's faces in 3D, the same for every round
+  std::vector<int> boundary_loop;  // P's boundary, counter-clockwise
 
   void record(StageStats stats) {
     result.stages.push_back(std::move(stats));
@@ -64,6 +66,67 @@ struct Pipeline {
                                     : message;
     result.seconds = seconds_since(start);
     return std::move(result);
+  }
+
+  std::vector<int> constrained_vertices() const {
+    std::vector<int> constrained;
+    for (const auto& [v, target] : constraints) constrained.push_back(v);
+    return constrained;
+  }
+
+  std::vector<int> fixed_vertices(const Scaffold& S) const {
+    std::vector<int> fixed;
+    for (const auto& [v, target] : constraints) fixed.push_back(v);
+    fixed.insert(fixed.end(), S.box_vertices.begin(), S.box_vertices.end());
+    return fixed;
+  }
+
+  // Steps 5–6 from the union layout W: flip removal, then up to `max_rounds` rounds of scaffold
+  // remeshing + flip removal while flips remain. Returns the flips left (0 once P is injective:
+  // a tangled scaffold around a P with a simple boundary is done, step 7 builds its own).
+  int remove_flips_with_remeshing(Eigen::MatrixX2d& W, Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest,
+                                  int flips, int max_rounds) {
+    const int n = static_cast<int>(V.rows());
+    // remesh_scaffold keeps the box vertices' ids, so this set holds for every round.
+    const std::vector<int> fixed = fixed_vertices(S);
+    for (int round = 0; flips > 0; ++round) {
+      control.report("flip_removal", double(round) / (max_rounds + 1));
+      StageStats removal = remove_flips(union_F, rest, W, fixed, options.flips, control);
+      flips = removal.flips_after;
+      record(std::move(removal));
+      if (flips > 0 && verify(F, W.topRows(n)).injective) flips = 0;
+      if (flips == 0 || round >= max_rounds || control.expired()) break;
+
+      Eigen::MatrixX2d P = W.topRows(n);
+      S.points = W.bottomRows(W.rows() - n);
+      record(remesh_scaffold(P, S, options.remesh, control));
+      ++result.remesh_rounds;
+      W = union_positions(P, S);
+      union_F = union_faces(F, S);
+      rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
+    }
+    return flips;
+  }
+
+  // Step 5': from the fitted P0, SCAF with the constrained vertices free but pulled toward their
+  // targets (pull_to_targets) drags them there through injective layouts only; the remaining
+  // distance is then closed exactly and the few flips that makes are removed as in steps 5–6.
+  int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, Eigen::MatrixX2d& W,
+                     Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
+    double edge_sum = 0;
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) edge_sum += (P.row(F(f, c)) - P.row(F(f, (c + 1) % 3))).norm();
+    const double mean_edge = edge_sum / (3.0 * static_cast<double>(F.rows()));
+    SdOptions pull = options.sd;
+    pull.max_iterations = options.max_pull_iterations;
+    record(pull_to_targets(V, F, P, constraints, options.pull_strength, 1e-3 * mean_edge, pull, control));
+    S = build_scaffold(P, boundary_loop, targets, options.scaffold);
+    W = union_positions(P, S);
+    union_F = union_faces(F, S);
+    rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
+    for (const auto& [v, target] : constraints) W.row(v) = target.transpose();
+    return remove_flips_with_remeshing(W, S, union_F, rest, count_nonpositive_triangles(union_F, W),
+                                       options.max_remesh_rounds);
   }
 
   Result run() {
@@ -90,13 +153,13 @@ struct Pipeline {
 
     // 3. scaffold between P0's boundary and a box that holds P0 and every target.
     t = StageControl::Clock::now();
-    const Topology topology = analyze_topology(F, n);
+    boundary_loop = analyze_topology(F, n).boundary_loops.front();
     std::vector<Eigen::Vector2d> targets;
     for (const auto& [v, target] : constraints) targets.push_back(target);
-    Scaffold S = build_scaffold(UV, topology.boundary_loops.front(), targets, options.scaffold);
+    Scaffold S = build_scaffold(UV, boundary_loop, targets, options.scaffold);
     Eigen::MatrixX2d W = union_positions(UV, S);
     Eigen::MatrixXi union_F = union_faces(F, S);
-    const RestShape mesh_rest = rest_shape(V, F);
+    mesh_rest = rest_shape(V, F);
     RestShape rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
     StageStats scaffold;
     scaffold.stage = "scaffold";
@@ -105,6 +168,7 @@ struct Pipeline {
 
     // 4. move the constrained vertices onto their targets: this is what creates the flips.
     t = StageControl::Clock::now();
+    const Eigen::MatrixX2d P_fitted = UV;
     for (const auto& [v, target] : constraints) W.row(v) = target.transpose();
     StageStats move;
     move.stage = "move";
@@ -114,28 +178,12 @@ struct Pipeline {
     record(std::move(move));
 
     // 5–6. flip removal on P ∪ S, remeshing the scaffold between rounds while flips remain.
-    // remesh_scaffold keeps the box vertices' ids, so this set holds for every round.
-    std::vector<int> fixed = constrained;
-    fixed.insert(fixed.end(), S.box_vertices.begin(), S.box_vertices.end());
-    int flips = result.flips_after_move;
-    for (int round = 0; flips > 0; ++round) {
-      control.report("flip_removal", double(round) / (options.max_remesh_rounds + 1));
-      StageStats removal = remove_flips(union_F, rest, W, fixed, options.flips, control);
-      flips = removal.flips_after;
-      record(std::move(removal));
-      // Scaffold flips only matter while P itself is not injective: a tangled scaffold around a
-      // P with a simple boundary is done (step 7 builds its own scaffold from P's boundary).
-      if (flips > 0 && verify(F, W.topRows(n)).injective) flips = 0;
-      if (flips == 0 || round >= options.max_remesh_rounds || control.expired()) break;
+    int flips = remove_flips_with_remeshing(W, S, union_F, rest, result.flips_after_move, options.max_remesh_rounds);
 
-      Eigen::MatrixX2d P = W.topRows(n);
-      S.points = W.bottomRows(W.rows() - n);
-      record(remesh_scaffold(P, S, options.remesh, control));
-      ++result.remesh_rounds;
-      W = union_positions(P, S);
-      union_F = union_faces(F, S);
-      rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
-    }
+    // 5'. When the jump leaves folds that projection cannot undo (typically a constrained vertex
+    // dragged many rings away from its neighbours), pull the vertices there through injective
+    // layouts instead, from the fitted P0.
+    if (flips > 0 && !control.expired()) flips = pull_then_snap(P_fitted, targets, W, S, union_F, rest);
     UV = W.topRows(n);
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";

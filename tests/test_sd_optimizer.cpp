@@ -335,6 +335,35 @@ TEST_CASE("fixed vertices stay bit-identical", "[sd_optimizer]") {
   CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
 }
 
+TEST_CASE("pull_to_targets drags free vertices toward their targets, injective throughout", "[sd_optimizer]") {
+  const MeshData mesh = read_mesh(data_path("sphere_cap.off"));
+  Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);
+  minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {});
+  const double diagonal = (UV.colwise().maxCoeff() - UV.colwise().minCoeff()).norm();
+  // Three interior vertices sent a fifth of the layout away, in different directions.
+  const Topology topology = analyze_topology(mesh.F, static_cast<int>(mesh.V.rows()));
+  std::vector<bool> on_loop(mesh.V.rows(), false);
+  for (int v : topology.boundary_loops.front()) on_loop[v] = true;
+  ConstraintMap targets;
+  const double angles[] = {0.3, 2.4, 4.4};
+  for (int k = 0, v = 7; k < 3; v += static_cast<int>(mesh.V.rows()) / 4) {
+    if (on_loop[v]) continue;
+    targets[v] = UV.row(v).transpose() + 0.2 * diagonal * Eigen::Vector2d(std::cos(angles[k]), std::sin(angles[k]));
+    ++k;
+  }
+  auto distance = [&](const Eigen::MatrixX2d& X) {
+    double sum = 0;
+    for (const auto& [v, t] : targets) sum += (X.row(v).transpose() - t).squaredNorm();
+    return sum;
+  };
+  const double before = distance(UV);
+  const StageStats stats = pull_to_targets(mesh.V, mesh.F, UV, targets, 1.0, 1e-6 * diagonal);
+  CHECK(stats.stage == "pull");
+  CHECK(stats.iterations > 0);
+  CHECK(distance(UV) < 0.01 * before);
+  CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
+}
+
 TEST_CASE("SCAF is deterministic", "[sd_optimizer]") {
   const MeshData mesh = read_mesh(data_path("wavy_disk.ply"));
   const Eigen::MatrixX2d start = tutte_embedding(mesh.V, mesh.F);

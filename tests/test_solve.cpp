@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 
@@ -79,6 +80,18 @@ TEST_CASE("solve: a boundary vertex pulled through the interior", "[solve]") {
     CHECK(result.flips_after_move > 0);
     require_certified(e, constraints, result);
   }
+}
+
+TEST_CASE("solve: constrained vertices dragged many rings away take the pull fallback", "[solve]") {
+  const Example e = load("saddle.obj");
+  const ConstraintMap constraints = read_constraints(std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle_scattered.constraints",
+                                                     static_cast<int>(e.data.V.rows()));
+  const Result result = solve(e.data.V, e.data.F, constraints);
+  // The jump leaves folds flip removal cannot undo; only the pull through injective layouts works.
+  const bool pulled = std::any_of(result.stages.begin(), result.stages.end(),
+                                  [](const StageStats& s) { return s.stage == "pull" && s.iterations > 0; });
+  CHECK(pulled);
+  require_certified(e, constraints, result);
 }
 
 TEST_CASE("solve: the ends of a strip constrained to cross", "[solve]") {

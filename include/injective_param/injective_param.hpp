@@ -9,7 +9,10 @@
 //
 // The pipeline (DESIGN.md): 1 init (Tutte + SCAF), 2 similarity_fit, 3 scaffold, 4 move the
 // constrained vertices onto their targets, 5 flip_removal on P ∪ S, 6 remesh the scaffold and
-// go back to 5 while flips remain, 7 sd_optimizer. Result::success is true only when verify()
+// go back to 5 while flips remain, 7 sd_optimizer. If flips still remain after 6 (a constrained
+// vertex dragged many rings away), 5' restarts from the fitted P0 and pulls the constrained
+// vertices to their targets through injective layouts (pull_to_targets), then runs 5–6 again
+// from there. Result::success is true only when verify()
 // certifies the final layout: globally injective (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
 // input throws InputError. Including this header never pulls in CGAL.
@@ -46,6 +49,9 @@ struct Options {
   RemeshOptions remesh;
   SdOptions sd;
   int max_remesh_rounds = 10;  // remesh + flip-removal rounds before giving up (paper: 10)
+  int max_pull_iterations = 200;  // when the jump to the targets fails: SCAF iterations pulling
+                                  // the constrained vertices there through injective layouts
+  double pull_strength = 1.0;     // the pull's share of the objective, relative to E_mesh
   double time_limit_s = 0;     // wall-clock budget for the whole solve; 0 = none
   std::function<void(const Progress&)> progress;  // called from the solving thread
 };

@@ -142,6 +142,14 @@ inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixX
 //   backtracking on mesh + scaffold energy). Stops when Φ's relative decrease is below
 //   opts.relative_tolerance, after opts.max_iterations, or when control expires.
 //
+//   stats = pull_to_targets(V, F, UV, targets, strength, tolerance, opts, control)
+//       The same SCAF loop with every vertex free and Φ + w Σ_v |x_v - targets[v]|², w chosen each
+//       iteration so that the pull term equals strength · E_mesh: the listed vertices travel
+//       toward their targets through globally injective layouts only (the mesh energy may rise).
+//       Stops when every one is within `tolerance`, when Σ|x - t|² has not dropped by 1% in 10
+//       iterations (pull and distortion in balance, or the barrier in the way), after
+//       opts.max_iterations, or when control expires. stats.stage = "pull".
+//
 //   t = max_flip_free_step(F, X, D)   largest t in (0, inf] such that every triangle of F keeps
 //                                     positive area along X + s·D for s in [0, t): the smallest
 //                                     positive root of det J(s) = c + b s + a s² over triangles
@@ -330,6 +338,8 @@ struct Problem {
   double scaffold_lambda = 0;              // weight of each scaffold face
   std::vector<int> dof;                    // union vertex -> unknown, -1 when eliminated
   int num_free = 0;                        // free vertices: 2·num_free unknowns (x, y interleaved)
+  const ConstraintMap* pull = nullptr;     // pull_to_targets: free vertices drawn to these targets
+  double pull_weight = 0;                  // by pull_weight · Σ |x_v - target_v|²
 
   double face_weight(Eigen::Index f) const {
     return f < num_mesh_faces ? rest->area(f) / mesh_area : scaffold_lambda;
@@ -351,9 +361,12 @@ inline Energy energy(const Problem& p, const Eigen::MatrixX2d& W) {
     if (f < p.num_mesh_faces) mesh += p.rest->area(f) * psi;
     else scaffold += psi;
   }
+  double pull = 0;
+  if (p.pull)
+    for (const auto& [v, target] : *p.pull) pull += (W.row(v).transpose() - target).squaredNorm();
   Energy e;
   e.mesh = mesh / p.mesh_area;
-  e.total = e.mesh + p.scaffold_lambda * scaffold;
+  e.total = e.mesh + p.scaffold_lambda * scaffold + p.pull_weight * pull;
   if (!std::isfinite(e.total)) e = {inf, inf};
   return e;
 }
@@ -389,6 +402,15 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
         if (index[b] >= 0 && index[b] <= index[a]) triplets.emplace_back(index[a], index[b], local_H(a, b));
     }
   }
+  if (p.pull)
+    for (const auto& [v, target] : *p.pull) {
+      const int d = p.dof[v];
+      if (d < 0) continue;
+      for (int r = 0; r < 2; ++r) {
+        gradient(2 * d + r) += 2 * p.pull_weight * (W(v, r) - target(r));
+        triplets.emplace_back(2 * d + r, 2 * d + r, 2 * p.pull_weight);
+      }
+    }
   H.resize(2 * p.num_free, 2 * p.num_free);
   H.setFromTriplets(triplets.begin(), triplets.end());
 }
@@ -483,10 +505,14 @@ inline double seconds_between(StageControl::Clock::time_point a, StageControl::C
 // (σ² + σ⁻² ≥ 2 per singular value). An accepted step lowers Φ = E_mesh + λ Σ_S ψ on that
 // scaffold, and Σ_S ψ cannot have decreased, so E_mesh decreased. The line search also checks
 // E_mesh directly, so that rounding cannot break the guarantee.
-inline StageStats minimize_symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
-                                               Eigen::MatrixX2d& UV, const std::vector<int>& fixed,
-                                               const SdOptions& options = {},
-                                               const StageControl& control = {}) {
+namespace sd_detail {
+
+// The SCAF loop of minimize_symmetric_dirichlet and pull_to_targets: with `pull`, the pulled
+// vertices are free and Φ gains pull_strength·E_mesh·Σ|x - t|²/Σ|x₀ - t|² (weight recomputed per
+// iteration from the current distances, so that the pull tightens as the vertices arrive).
+inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::MatrixX2d& UV,
+                            const std::vector<int>& fixed, const ConstraintMap* pull, double pull_strength,
+                            double pull_tolerance, const SdOptions& options, const StageControl& control) {
   using Clock = StageControl::Clock;
   const auto start = Clock::now();
   StageStats stats;
@@ -520,7 +546,18 @@ inline StageStats minimize_symmetric_dirichlet(const Eigen::MatrixXd& V, const E
     stats.stopped_by_time = true;
     return finish();
   }
-  if (fixed.empty()) mesh_energy = sd_detail::rescale_optimally(mesh_rest, F, UV, mesh_energy);
+  if (fixed.empty() && !pull) mesh_energy = sd_detail::rescale_optimally(mesh_rest, F, UV, mesh_energy);
+  double closest = std::numeric_limits<double>::infinity();  // pull: smallest Σ|x - t|² so far
+  int closest_iteration = 0;
+  auto pull_distance = [&]() {  // squared distances to the targets, and the largest distance
+    double sum = 0, largest = 0;
+    if (pull)
+      for (const auto& [v, target] : *pull) {
+        const double d2 = (UV.row(v).transpose() - target).squaredNorm();
+        sum += d2, largest = std::max(largest, std::sqrt(d2));
+      }
+    return std::make_pair(sum, largest);
+  };
 
   Eigen::SparseMatrix<double> H;
   Eigen::VectorXd gradient, direction;
@@ -544,6 +581,15 @@ inline StageStats minimize_symmetric_dirichlet(const Eigen::MatrixXd& V, const E
     problem.mesh_area = mesh_rest.area.sum();
     problem.scaffold_lambda =
         S.faces.rows() > 0 ? options.scaffold_weight * mesh_energy / static_cast<double>(S.faces.rows()) : 0.0;
+    if (pull) {
+      const auto [sum, largest] = pull_distance();
+      if (largest <= pull_tolerance) break;
+      // Stalled: the pull and the distortion are in balance (or the barrier blocks the way).
+      if (sum < 0.99 * closest) closest = sum, closest_iteration = iteration;
+      if (iteration - closest_iteration >= 10) break;
+      problem.pull = pull;
+      problem.pull_weight = pull_strength * mesh_energy / sum;
+    }
     problem.dof.assign(W.rows(), -1);
     std::vector<bool> is_free(W.rows(), true);
     for (int v = 0; v < n; ++v) is_free[v] = movable[v];
@@ -571,7 +617,7 @@ inline StageStats minimize_symmetric_dirichlet(const Eigen::MatrixXd& V, const E
       for (int trial = 0; trial < 60 && t > 0.0; ++trial, t *= 0.5) {
         W_next = sd_detail::step(problem, W, direction, t);
         next = sd_detail::energy(problem, W_next);
-        if (next.total <= current.total + 1e-4 * t * slope && next.mesh <= mesh_energy) {
+        if (next.total <= current.total + 1e-4 * t * slope && (pull || next.mesh <= mesh_energy)) {
           accepted = true;
           break;
         }
@@ -595,9 +641,26 @@ inline StageStats minimize_symmetric_dirichlet(const Eigen::MatrixXd& V, const E
     const double decrease = (current.total - next.total) / current.total;
     const bool still_slim = options.method == SdMethod::Hybrid && method == SdMethod::Slim;
     if (still_slim && decrease < options.hybrid_switch) method = SdMethod::ProjectedNewton;
-    if (decrease < options.relative_tolerance && !still_slim) break;  // Hybrid: Newton gets its turn
+    if (decrease < options.relative_tolerance && !still_slim && !pull) break;  // Hybrid: Newton gets its turn
   }
   return finish();
+}
+
+}  // namespace sd_detail
+
+inline StageStats minimize_symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
+                                               Eigen::MatrixX2d& UV, const std::vector<int>& fixed,
+                                               const SdOptions& options = {},
+                                               const StageControl& control = {}) {
+  return sd_detail::scaf_loop(V, F, UV, fixed, nullptr, 0, 0, options, control);
+}
+
+inline StageStats pull_to_targets(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::MatrixX2d& UV,
+                                  const ConstraintMap& targets, double strength, double tolerance,
+                                  const SdOptions& options = {}, const StageControl& control = {}) {
+  StageStats stats = sd_detail::scaf_loop(V, F, UV, {}, &targets, strength, tolerance, options, control);
+  stats.stage = "pull";
+  return stats;
 }
 
 }  // namespace injective_param
