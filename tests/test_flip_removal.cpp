@@ -488,3 +488,26 @@ TEST_CASE("flip removal on a 141×141 grid", "[.perf][flip_removal]") {
               static_cast<int>(g.X.rows()), static_cast<int>(g.F.rows()), s.flips_before, s.flips_after,
               s.iterations, s.seconds, factor, project, solve, exact_count, one_verify);
 }
+
+TEST_CASE("untangle_locally moves a free vertex back into its fan's kernel, never adding flips", "[flip_removal]") {
+  // A hexagonal fan whose centre (free) was dragged outside the ring (fixed).
+  Eigen::MatrixX2d X(7, 2);
+  X.row(0) << 1.7, 0.2;
+  for (int k = 0; k < 6; ++k) X.row(k + 1) << std::cos(k * M_PI / 3), std::sin(k * M_PI / 3);
+  Eigen::MatrixXi F(6, 3);
+  for (int k = 0; k < 6; ++k) F.row(k) << 0, k + 1, (k + 1) % 6 + 1;
+  std::vector<char> is_fixed = {0, 1, 1, 1, 1, 1, 1};
+  const int before = count_nonpositive_triangles(F, X);
+  REQUIRE(before > 0);
+  flip_removal_detail::untangle_locally(F, X, is_fixed, 5);
+  CHECK(count_nonpositive_triangles(F, X) == 0);
+  CHECK(X.row(0).norm() < 0.1);  // the kernel's max–min point of a regular hexagon is its centre
+  for (int k = 1; k < 7; ++k) CHECK(X.row(k).norm() == Approx(1.0));
+
+  // Nothing to gain: a fixed centre stays where it is, and the count does not change.
+  Eigen::MatrixX2d Y = X;
+  Y.row(0) << 1.7, 0.2;
+  std::vector<char> all_fixed(7, 1);
+  flip_removal_detail::untangle_locally(F, Y, all_fixed, 5);
+  CHECK(count_nonpositive_triangles(F, Y) == before);
+}

@@ -31,6 +31,10 @@
 // and verify() (exact predicates) is called only when the filter cannot; flips_before and
 // flips_after come from verify() itself.
 //
+// When projection stalls with flips left, untangle_locally (below) polishes the best layout: free
+// vertices near non-positive faces move, one at a time, to the max–min point of their fan's
+// kernel, only when that lowers the count (never raising it).
+//
 // Alternating projection is a local method: it removes flips that a continuous deformation of
 // the neighbourhood can undo. It often finds global rearrangements too (two constrained vertices
 // swapped across the layout: P turns by half a revolution, the scaffold absorbs the twist), but
@@ -52,6 +56,7 @@
 #include <injective_param/verify.hpp>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 
@@ -79,6 +84,7 @@ struct FlipRemovalOptions {
                                      // a reflected or collapsed face from projecting to det = 0
   double max_singular_value = std::numeric_limits<double>::infinity();  // hi_f, same units; no
                                      // upper bound by default: growing is never what flips a face
+  int untangle_sweeps = 20;  // local max–min untangling of what projection leaves; 0 = none
 };
 
 StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, Eigen::MatrixX2d& X,
@@ -359,6 +365,104 @@ inline void project_jacobians(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& 
 
 }  // namespace flip_removal_detail
 
+// The local polish after projection stalls with a few flips left: Gauss–Seidel sweeps over the
+// free vertices near non-positive faces, each moved to the point of its fan's kernel that is
+// farthest from the opposite edges (the max–min of signed distances, Freitag–Plassmann style
+// untangling), and only when that leaves fewer non-positive faces in its fan, or as many with a
+// larger worst distance: the count over F never rises. The max–min point is found exactly among
+// the points where three of the fan's (or a bounding box's) lines are equidistant.
+namespace flip_removal_detail {
+
+inline double twice_signed_area(const Eigen::MatrixX2d& X, const Eigen::MatrixXi& F, Eigen::Index f) {
+  const Eigen::RowVector2d a = X.row(F(f, 0)), b = X.row(F(f, 1)), c = X.row(F(f, 2));
+  return (b.x() - a.x()) * (c.y() - a.y()) - (b.y() - a.y()) * (c.x() - a.x());
+}
+
+inline int untangle_locally(const Eigen::MatrixXi& F, Eigen::MatrixX2d& X, const std::vector<char>& is_fixed,
+                            int sweeps) {
+  const Eigen::Index n = X.rows();
+  std::vector<std::vector<int>> fan(n);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) fan[F(f, c)].push_back(static_cast<int>(f));
+  int moves = 0;
+  for (int sweep = 0; sweep < sweeps; ++sweep) {
+    std::vector<char> active(n, 0);
+    bool any = false;
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+      if (twice_signed_area(X, F, f) > 0) continue;
+      any = true;
+      for (int c = 0; c < 3; ++c)
+        for (int g : fan[F(f, c)])
+          for (int k = 0; k < 3; ++k) active[F(g, k)] = 1;
+    }
+    if (!any) break;
+    int moved = 0;
+    for (Eigen::Index v = 0; v < n; ++v) {
+      if (!active[v] || is_fixed[v] || fan[v].empty()) continue;
+      // Line (normal, offset) per fan face: signed distance of p to the opposite edge, > 0 inside.
+      std::vector<Eigen::Vector3d> lines;
+      double radius = 0;
+      for (int f : fan[v]) {
+        int k = 0;
+        while (F(f, k) != v) ++k;
+        const Eigen::Vector2d a = X.row(F(f, (k + 1) % 3)).transpose(), b = X.row(F(f, (k + 2) % 3)).transpose();
+        const double length = (b - a).norm();
+        if (length == 0) continue;
+        const Eigen::Vector2d normal(-(b - a).y() / length, (b - a).x() / length);
+        lines.emplace_back(normal.x(), normal.y(), normal.dot(a));
+        radius = std::max(radius, (a - X.row(v).transpose()).norm());
+      }
+      const std::size_t fan_lines = lines.size();
+      const Eigen::Vector2d here = X.row(v).transpose();
+      for (int axis = 0; axis < 2; ++axis)
+        for (double sign : {1.0, -1.0}) {  // keep the search within the fan's reach
+          Eigen::Vector2d normal = Eigen::Vector2d::Zero();
+          normal(axis) = sign;
+          lines.emplace_back(normal.x(), normal.y(), normal.dot(here) - radius);
+        }
+      auto worst = [&](const Eigen::Vector2d& p, std::size_t count) {
+        double t = std::numeric_limits<double>::infinity();
+        for (std::size_t i = 0; i < count; ++i) t = std::min(t, lines[i].x() * p.x() + lines[i].y() * p.y() - lines[i].z());
+        return t;
+      };
+      Eigen::Vector2d best = here;
+      double best_worst = worst(here, lines.size());
+      for (std::size_t i = 0; i < lines.size(); ++i)
+        for (std::size_t j = i + 1; j < lines.size(); ++j)
+          for (std::size_t k = j + 1; k < lines.size(); ++k) {
+            Eigen::Matrix3d M;
+            M << lines[i].x(), lines[i].y(), -1, lines[j].x(), lines[j].y(), -1, lines[k].x(), lines[k].y(), -1;
+            const Eigen::FullPivLU<Eigen::Matrix3d> lu(M);
+            if (!lu.isInvertible()) continue;
+            const Eigen::Vector3d solution = lu.solve(Eigen::Vector3d(lines[i].z(), lines[j].z(), lines[k].z()));
+            const Eigen::Vector2d p = solution.head<2>();
+            const double t = worst(p, lines.size());
+            if (t > best_worst) best_worst = t, best = p;
+          }
+      if (best == here) continue;
+      auto bad_in_fan = [&]() {
+        int bad = 0;
+        for (int f : fan[v]) bad += twice_signed_area(X, F, f) <= 0;
+        return bad;
+      };
+      const int bad_before = bad_in_fan();
+      const double worst_before = worst(here, fan_lines);
+      X.row(v) = best.transpose();
+      const int bad_after = bad_in_fan();
+      if (bad_after < bad_before || (bad_after == bad_before && worst(best, fan_lines) > worst_before)) {
+        ++moved;
+      } else {
+        X.row(v) = here.transpose();
+      }
+    }
+    moves += moved;
+    if (moved == 0) break;
+  }
+  return moves;
+}
+
+}  // namespace flip_removal_detail
+
 inline StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, Eigen::MatrixX2d& X,
                                const std::vector<int>& fixed, const FlipRemovalOptions& options,
                                const StageControl& control) {
@@ -417,7 +521,12 @@ inline StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, 
       control.report("flip_removal", static_cast<double>(iteration + 1) / options.max_iterations);
   }
   X = best;
-  stats.flips_after = exact_count(X);  // = best_count; the certificate has the last word
+  if (best_count > 0 && !stats.stopped_by_time && options.untangle_sweeps > 0) {
+    std::vector<char> is_fixed(X.rows(), 0);
+    for (int v : fixed) is_fixed[v] = 1;
+    detail::untangle_locally(F, X, is_fixed, options.untangle_sweeps);
+  }
+  stats.flips_after = exact_count(X);  // the certificate has the last word
   return finish();
 }
 
