@@ -47,7 +47,7 @@ import bench_plots  # noqa: E402
 import make_corpus  # noqa: E402
 
 REPO = make_corpus.REPO
-STAGES = ["init", "similarity_fit", "scaffold", "move", "flip_removal", "remesh", "sd_optimizer"]
+STAGES = ["init", "similarity_fit", "scaffold", "move", "flip_removal", "remesh", "pull", "sd_optimizer"]
 BUCKETS = [("<1k", 0, 1000), ("1k-10k", 1000, 10000), ("10k-100k", 10000, 100000), (">100k", 100000, math.inf)]
 TARGET_SUCCESS = 0.998
 TARGET_MEDIAN_S = 1.0
