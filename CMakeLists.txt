@@ -16,6 +16,10 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # CONFIG: CGAL ships a FindOpenMesh.cmake that would shadow OpenMesh's own config.
 find_package(OpenMesh CONFIG REQUIRED)
 find_package(CGAL REQUIRED)
+include(cmake/injective_param_cholmod.cmake)
+if(NOT INJECTIVE_PARAM_CHOLMOD_FOUND)
+  message(FATAL_ERROR "${INJECTIVE_PARAM_CHOLMOD_MESSAGE}")
+endif()
 
 add_library(injective_param STATIC
   src/io.cpp
@@ -23,6 +27,7 @@ add_library(injective_param STATIC
   src/report.cpp
   src/scaffold.cpp
   src/solve.cpp
+  src/sparse_cholesky.cpp
   src/remesh.cpp
   src/verify.cpp
 )
@@ -35,10 +40,11 @@ target_include_directories(injective_param PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_definitions(injective_param PUBLIC _USE_MATH_DEFINES)
-# CGAL stays out of the public headers; it is a link-only dependency of the static library.
+# CGAL and CHOLMOD stay out of the public headers; they are link-only dependencies of the static
+# library (exported as $<LINK_ONLY:...>: consumers link them, never compile against them).
 target_link_libraries(injective_param
   PUBLIC Eigen3::Eigen OpenMeshCore
-  PRIVATE CGAL::CGAL)
+  PRIVATE CGAL::CGAL injective_param::cholmod)
 # OpenMesh's VectorT default constructor leaves its storage uninitialized by design, which GCC 12
 # reports from every property push_back; the noise would hide our own warnings.
 set(INJECTIVE_PARAM_WARNINGS -Wall -Wextra -Wno-maybe-uninitialized)
@@ -71,6 +77,7 @@ write_basic_package_version_file(
 install(FILES
   ${CMAKE_CURRENT_BINARY_DIR}/injective_paramConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/injective_paramConfigVersion.cmake
+  cmake/injective_param_cholmod.cmake
   DESTINATION ${INJECTIVE_PARAM_CMAKE_DIR})
 
 if(INJECTIVE_PARAM_BUILD_TESTS)

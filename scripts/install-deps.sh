@@ -7,5 +7,6 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends \
   build-essential cmake \
+  libsuitesparse-dev \
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev \
   libopenmesh-dev catch2

@@ -18,7 +18,7 @@ endfunction()
 
 # The foundation modules also build into one executable, injective_param_tests.
 add_executable(injective_param_tests test_mesh.cpp test_io.cpp test_verify.cpp test_init.cpp
-  test_headers.cpp $<TARGET_OBJECTS:catch_main>)
+  test_headers.cpp test_sparse_cholesky.cpp $<TARGET_OBJECTS:catch_main>)
 target_link_libraries(injective_param_tests PRIVATE injective_param Catch2::Catch2)
 target_compile_options(injective_param_tests PRIVATE ${INJECTIVE_PARAM_WARNINGS})
 target_compile_definitions(injective_param_tests PRIVATE

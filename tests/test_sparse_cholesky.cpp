@@ -1,0 +1,118 @@
+// detail::SparseCholesky, the CHOLMOD factorization shared by init, flip removal and the SD
+// optimizer: solves, reports (never hides) a matrix that is not positive definite, reuses its
+// symbolic analysis while the pattern stays, and gives the same bits on every run.
+#include <injective_param/detail/sparse_cholesky.hpp>
+
+#include <catch2/catch.hpp>
+
+#include <Eigen/Cholesky>
+
+#include <algorithm>
+#include <initializer_list>
+#include <limits>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+using injective_param::detail::SparseCholesky;
+
+namespace {
+
+// Graph Laplacian of an n×n grid plus `diagonal`·I: positive definite for diagonal > 0.
+Eigen::SparseMatrix<double> grid_laplacian(int n, double diagonal, bool lower_only) {
+  std::vector<Eigen::Triplet<double>> t;
+  auto id = [n](int i, int j) { return j * n + i; };
+  for (int j = 0; j < n; ++j)
+    for (int i = 0; i < n; ++i) {
+      t.emplace_back(id(i, j), id(i, j), diagonal);
+      for (auto [di, dj] : {std::pair{1, 0}, std::pair{0, 1}}) {
+        if (i + di >= n || j + dj >= n) continue;
+        const int a = id(i, j), b = id(i + di, j + dj);
+        t.emplace_back(a, a, 1.0);
+        t.emplace_back(b, b, 1.0);
+        t.emplace_back(std::max(a, b), std::min(a, b), -1.0);
+        if (!lower_only) t.emplace_back(std::min(a, b), std::max(a, b), -1.0);
+      }
+    }
+  Eigen::SparseMatrix<double> A(n * n, n * n);
+  A.setFromTriplets(t.begin(), t.end());
+  return A;
+}
+
+}  // namespace
+
+TEST_CASE("SparseCholesky solves a positive definite system, lower triangle or full", "[sparse_cholesky]") {
+  const Eigen::SparseMatrix<double> full = grid_laplacian(12, 0.1, false);
+  const Eigen::SparseMatrix<double> lower = grid_laplacian(12, 0.1, true);
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Random(full.rows(), 2);
+  const Eigen::MatrixXd expected = Eigen::MatrixXd(full).llt().solve(B);
+  for (const auto* A : {&full, &lower}) {
+    SparseCholesky cholesky;
+    REQUIRE(cholesky.factorize(*A));
+    REQUIRE(cholesky.ok());
+    const Eigen::MatrixXd X = cholesky.solve(B);
+    CHECK((X - expected).norm() <= 1e-10 * expected.norm());
+    const Eigen::VectorXd x = cholesky.solve(B.col(0));  // a vector right-hand side
+    CHECK((x - expected.col(0)).norm() <= 1e-10 * expected.norm());
+  }
+}
+
+TEST_CASE("SparseCholesky on a large grid has a small residual and the same bits twice",
+          "[sparse_cholesky]") {
+  const Eigen::SparseMatrix<double> A = grid_laplacian(150, 1e-3, true);
+  const Eigen::SparseMatrix<double> full = A.selfadjointView<Eigen::Lower>();
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
+  SparseCholesky first, second;
+  REQUIRE(first.factorize(A));
+  REQUIRE(second.factorize(A));
+  const Eigen::VectorXd x = first.solve(b);
+  CHECK((full * x - b).norm() <= 1e-9 * b.norm());
+  CHECK(x == second.solve(b));
+}
+
+TEST_CASE("SparseCholesky reports a matrix that is not positive definite; a shift can fix it",
+          "[sparse_cholesky]") {
+  Eigen::SparseMatrix<double> A = grid_laplacian(6, 0.0, true);  // singular: constants
+  for (const double d : {0.0, -0.5}) {  // singular, then indefinite
+    Eigen::SparseMatrix<double> M = A;
+    M.diagonal().array() += d;
+    SparseCholesky cholesky;
+    CHECK_FALSE(cholesky.factorize(M));
+    CHECK_FALSE(cholesky.ok());
+    CHECK_THROWS_AS(cholesky.solve(Eigen::VectorXd::Ones(M.rows())), std::logic_error);
+    // Same matrix, shifted into positive definiteness: the failed factor is reusable.
+    REQUIRE(cholesky.factorize(M, 1.0));
+    const Eigen::VectorXd b = Eigen::VectorXd::Ones(M.rows());
+    const Eigen::MatrixXd shifted = Eigen::MatrixXd(Eigen::SparseMatrix<double>(M.selfadjointView<Eigen::Lower>())) +
+                                    Eigen::MatrixXd::Identity(M.rows(), M.rows());
+    CHECK((shifted * cholesky.solve(b) - b).norm() <= 1e-10);
+  }
+  Eigen::SparseMatrix<double> nan = grid_laplacian(4, 1.0, true);
+  nan.coeffRef(5, 5) = std::numeric_limits<double>::quiet_NaN();
+  SparseCholesky cholesky;
+  CHECK_FALSE(cholesky.factorize(nan));
+}
+
+TEST_CASE("SparseCholesky analyses a pattern once and again only when it changes", "[sparse_cholesky]") {
+  SparseCholesky cholesky;
+  const Eigen::SparseMatrix<double> A = grid_laplacian(10, 0.5, true);
+  REQUIRE(cholesky.factorize(A));
+  Eigen::SparseMatrix<double> B = A;
+  B.coeffs() *= 2.0;  // same pattern, other values
+  REQUIRE(cholesky.factorize(B));
+  CHECK(cholesky.analyses() == 1);
+  const Eigen::VectorXd b = Eigen::VectorXd::Ones(B.rows());
+  const Eigen::SparseMatrix<double> B_full = B.selfadjointView<Eigen::Lower>();
+  CHECK((B_full * cholesky.solve(b) - b).norm() <= 1e-10);
+  REQUIRE(cholesky.factorize(grid_laplacian(11, 0.5, true)));  // other pattern
+  CHECK(cholesky.analyses() == 2);
+  CHECK(cholesky.solve(Eigen::VectorXd::Ones(121)).size() == 121);
+  CHECK_THROWS_AS(cholesky.solve(b), std::invalid_argument);  // 100 rows for a 121×121 matrix
+}
+
+TEST_CASE("SparseCholesky: an empty system, a non-square matrix", "[sparse_cholesky]") {
+  SparseCholesky cholesky;
+  CHECK(cholesky.factorize(Eigen::SparseMatrix<double>(0, 0)));
+  CHECK(cholesky.solve(Eigen::MatrixXd(0, 2)).cols() == 2);
+  CHECK_THROWS_AS(cholesky.factorize(Eigen::SparseMatrix<double>(3, 2)), std::invalid_argument);
+}
