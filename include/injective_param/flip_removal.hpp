@@ -46,6 +46,7 @@
 // of range (K < 1, lo <= 0, hi < lo, relaxation <= 0, momentum outside [0, 1)).
 #pragma once
 
+#include <injective_param/detail/sparse_cholesky.hpp>
 #include <injective_param/errors.hpp>
 #include <injective_param/sd_optimizer.hpp>
 #include <injective_param/stage.hpp>
@@ -53,7 +54,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Sparse>
-#include <Eigen/SparseCholesky>
 
 #include <algorithm>
 #include <array>
@@ -236,7 +236,7 @@ class LeastSquaresFit {
     assemble(X);
   }
 
-  bool ok() const { return num_unknowns_ == 0 || solver_.info() == Eigen::Success; }
+  bool ok() const { return num_unknowns_ == 0 || solver_.ok(); }
   bool used(Eigen::Index f) const { return used_[f]; }
 
   // J_f = [x1 - x0, x2 - x0] · B_f, det > 0 exactly when face f is counter-clockwise in X.
@@ -310,7 +310,7 @@ class LeastSquaresFit {
     }
     Eigen::SparseMatrix<double> A(num_unknowns_, num_unknowns_);
     A.setFromTriplets(triplets.begin(), triplets.end());
-    if (num_unknowns_ > 0) solver_.compute(A);
+    if (num_unknowns_ > 0) solver_.factorize(A);
   }
 
   const Eigen::MatrixXi& F_;
@@ -321,7 +321,7 @@ class LeastSquaresFit {
   std::vector<int> unknown_;  // vertex -> column, -1 when it does not move
   int num_unknowns_ = 0;
   Eigen::MatrixX2d rhs_fixed_;
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver_;
+  detail::SparseCholesky solver_;  // CHOLMOD LLᵀ of the fixed matrix, factored once
 };
 
 // RMS singular value |J|_F/√2 of every face at the start: the scale lo_f and hi_f refer to, so

@@ -13,13 +13,13 @@
 // Throws InputError unless (V, F) is a topological disk (see mesh.hpp).
 #pragma once
 
+#include <injective_param/detail/sparse_cholesky.hpp>
 #include <injective_param/mesh.hpp>
 #include <injective_param/sd_optimizer.hpp>
 #include <injective_param/stage.hpp>
 
 #include <Eigen/Geometry>
 #include <Eigen/Sparse>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseLU>
 
 #include <cmath>
@@ -100,14 +100,20 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
   Eigen::SparseMatrix<double> A(num_unknowns, num_unknowns);
   A.setFromTriplets(triplets.begin(), triplets.end());
 
+  // Uniform weights give a symmetric positive definite system (a Laplacian with the boundary
+  // eliminated): Cholesky. Mean-value weights are not symmetric: LU, which also takes over if
+  // Cholesky finds the uniform system not numerically definite.
   Eigen::MatrixX2d X;
-  if (options.weights == TutteWeights::Uniform) {
-    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
-    X = solver.solve(rhs);
+  detail::SparseCholesky cholesky;
+  if (options.weights == TutteWeights::Uniform && cholesky.factorize(A)) {
+    X = cholesky.solve(rhs);
   } else {
     Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
     solver.analyzePattern(A);
     solver.factorize(A);
+    if (solver.info() != Eigen::Success)
+      throw InputError("Tutte embedding: the linear system is singular (degenerate triangles?): " +
+                       solver.lastErrorMessage());
     X = solver.solve(rhs);
   }
   for (int v = 0; v < n; ++v)

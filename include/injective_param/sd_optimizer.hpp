@@ -11,6 +11,7 @@
 //                                         energy is meaningful only for flip-free layouts.
 #pragma once
 
+#include <injective_param/detail/sparse_cholesky.hpp>
 #include <injective_param/errors.hpp>
 #include <injective_param/mesh.hpp>
 #include <injective_param/scaffold.hpp>
@@ -21,7 +22,6 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <Eigen/Sparse>
-#include <Eigen/SparseCholesky>
 
 #include <algorithm>
 #include <array>
@@ -279,7 +279,7 @@ inline Eigen::Matrix<double, 4, 6> jacobian_operator(const Eigen::Matrix2d& inve
 
 // ---- SCAF minimization ---------------------------------------------------------------------------
 
-// All three cost the same per iteration (one sparse LDLᵀ of the same pattern); they differ in
+// All three cost the same per iteration (one sparse Cholesky of the same pattern); they differ in
 // how far one step goes. SLIM's proxy is exact for a face's scaling modes (its minimizer is
 // σ = 1), so it makes large progress from a distorted start; Newton converges fast near the
 // optimum but under-steps on the σ⁻² barrier far from it.
@@ -293,7 +293,7 @@ enum class SdMethod {
 struct SdProfile {
   double scaffold = 0;     // build_scaffold + union + rest shapes
   double assembly = 0;     // gradient and Hessian
-  double solve = 0;        // sparse LDLᵀ (symbolic + numeric) and back-substitution
+  double solve = 0;        // sparse Cholesky (symbolic + numeric) and back-substitution
   double line_search = 0;  // flip-free step bound + backtracking
   int iterations = 0;
 };
@@ -393,35 +393,20 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
   H.setFromTriplets(triplets.begin(), triplets.end());
 }
 
-// Sparse LDLᵀ that redoes the symbolic analysis (AMD ordering, elimination tree) only when the
-// pattern of H changed: near convergence the scaffold's connectivity, hence H's pattern, is
-// usually the same from one iteration to the next.
+// The Newton (or SLIM) direction from a sparse Cholesky factorization (CHOLMOD, see
+// detail/sparse_cholesky.hpp), which redoes the symbolic analysis (ordering, elimination tree)
+// only when the pattern of H changed: near convergence the scaffold's connectivity, hence H's
+// pattern, is usually the same from one iteration to the next.
 struct DirectionSolver {
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt;
-  std::vector<int> outer, inner;  // pattern of the last analysed matrix
+  detail::SparseCholesky cholesky;
 
   // Newton direction -H⁻¹g; false if the factorization fails even with a small diagonal shift
   // (H is PSD and, with the box fixed, definite in exact arithmetic) or if it is not a descent.
   bool solve(const Eigen::SparseMatrix<double>& H, const Eigen::VectorXd& gradient, Eigen::VectorXd& direction) {
-    const int cols = static_cast<int>(H.cols());
-    const int nnz = static_cast<int>(H.nonZeros());
-    const bool same = static_cast<int>(outer.size()) == cols + 1 && static_cast<int>(inner.size()) == nnz &&
-                      std::equal(outer.begin(), outer.end(), H.outerIndexPtr()) &&
-                      std::equal(inner.begin(), inner.end(), H.innerIndexPtr());
-    if (!same) {
-      ldlt.analyzePattern(H);
-      outer.assign(H.outerIndexPtr(), H.outerIndexPtr() + cols + 1);
-      inner.assign(H.innerIndexPtr(), H.innerIndexPtr() + nnz);
-    }
-    ldlt.setShift(0.0);
-    ldlt.factorize(H);
-    if (ldlt.info() != Eigen::Success) {
-      ldlt.setShift(1e-10 * H.diagonal().cwiseAbs().maxCoeff());
-      ldlt.factorize(H);
-      if (ldlt.info() != Eigen::Success) return false;
-    }
-    direction = -ldlt.solve(gradient);
-    return ldlt.info() == Eigen::Success && direction.allFinite() && direction.dot(gradient) < 0.0;
+    if (!cholesky.factorize(H) && !cholesky.factorize(H, 1e-10 * H.diagonal().cwiseAbs().maxCoeff()))
+      return false;
+    direction = -cholesky.solve(gradient);
+    return direction.allFinite() && direction.dot(gradient) < 0.0;
   }
 };
 
