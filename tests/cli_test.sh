@@ -65,6 +65,11 @@ expect 0 "^injective" -- "$CLI" check "$EX/saddle.obj" "$EX/saddle.constraints" 
 expect 0 '"success": true' -- cat "$TMP/s.json"
 expect 0 "<svg" -- head -c 200 "$TMP/s.svg"
 expect 0 "^usage: injective-param solve" -- "$CLI" solve --help
+# Same bits whatever the thread count: CHOLMOD's OpenMP loops capped to one thread, then not.
+OMP_THREAD_LIMIT=1 OMP_NUM_THREADS=1 "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/t1.obj" --quiet >/dev/null 2>&1
+OMP_NUM_THREADS=4 "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/t4.obj" --quiet >/dev/null 2>&1
+cmp -s "$TMP/t1.obj" "$TMP/s.obj" && cmp -s "$TMP/t4.obj" "$TMP/s.obj" && passed=$((passed + 1)) ||
+  { failed=$((failed + 1)); echo "FAIL: solve gives other bits with another thread count"; }
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
