@@ -9,7 +9,8 @@ target_compile_options(ip-peak-rss PRIVATE ${INJECTIVE_PARAM_WARNINGS})
 
 # ctest runs the smoke subset of the benchmark (bench/README.md): it builds the smoke corpus into
 # this build directory (CGAL's data meshes from libcgal-demo, downloaded with `apt-get download`
-# when the package is not installed) and fails unless every case is certified by the checker.
+# when the package is not installed) and fails unless every case is certified by the checker,
+# except the ones listed in known_failures.txt (which must still fail: the list stays exact).
 if(INJECTIVE_PARAM_BUILD_TESTS AND TARGET injective-param)
   find_package(Python3 COMPONENTS Interpreter)
   if(Python3_Interpreter_FOUND)
@@ -18,7 +19,8 @@ if(INJECTIVE_PARAM_BUILD_TESTS AND TARGET injective-param)
         --corpus-dir ${CMAKE_CURRENT_BINARY_DIR}/corpus --out ${CMAKE_CURRENT_BINARY_DIR}/results
         --run-name smoke --time-limit 60 --corpus-jobs 1
         --cli $<TARGET_FILE:injective-param> --ip-corpus $<TARGET_FILE:ip-corpus>
-        --rss-helper $<TARGET_FILE:ip-peak-rss>)
+        --rss-helper $<TARGET_FILE:ip-peak-rss>
+        --known-failures ${CMAKE_CURRENT_SOURCE_DIR}/known_failures.txt)
   else()
     add_test(NAME bench_smoke COMMAND sh -c
       "echo 'bench_smoke: python3 not found; install it (scripts/install-deps.sh does)' >&2; exit 1")

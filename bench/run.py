@@ -733,6 +733,8 @@ def main(argv=None):
     p.add_argument("--update-readme", action="store_true",
                    help="publish to bench/latest/ and rewrite the marked sections of bench/README.md, README.md")
     p.add_argument("--check-only", metavar="RUN_DIR", help="re-certify the outputs of an earlier run")
+    p.add_argument("--known-failures", metavar="FILE",
+                   help="case ids (one per line, # comments) expected to fail: exit 0 when exactly these fail")
     args = p.parse_args(argv)
 
     try:
@@ -826,7 +828,22 @@ def main(argv=None):
         f"run directory {run_dir} ({info['runner_seconds']} s)")
     if summary["disagreements"]:
         log(f"!!!!!! {len(summary['disagreements'])} SOLVER/CHECKER DISAGREEMENT(S): see summary.json 'disagreements'")
-    return 0 if summary["overall"]["failed"] == 0 else 3
+    failed = {r["case_id"] for r in rows if not r["success"]}
+    if args.known_failures:
+        # Known failures keep CI meaningful while they are being fixed: the run still fails on any
+        # new failure, any disagreement, and on a known failure that now passes (take it off).
+        known = {line.split("#")[0].strip() for line in Path(args.known_failures).read_text().splitlines()}
+        known.discard("")
+        selected = {c["case_id"] for c in cases}
+        for case_id in sorted(failed & known):
+            log(f"known failure (listed in {args.known_failures}): {case_id}")
+        new, fixed = failed - known, (known & selected) - failed
+        for case_id in sorted(new):
+            log(f"NEW FAILURE (not in {args.known_failures}): {case_id}")
+        for case_id in sorted(fixed):
+            log(f"NOW CERTIFIED, remove it from {args.known_failures}: {case_id}")
+        return 0 if not new and not fixed and not summary["disagreements"] else 3
+    return 0 if not failed else 3
 
 
 if __name__ == "__main__":

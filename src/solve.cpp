@@ -204,7 +204,7 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
              const Options& options) {
   validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
-  Pipeline pipeline{V, F, constraints, options, {}, {}};
+  Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
   if (options.time_limit_s > 0)
     pipeline.control.deadline = StageControl::Clock::now() +
                                 std::chrono::duration_cast<StageControl::Clock::duration>(
