@@ -75,8 +75,7 @@ struct Pipeline {
   }
 
   std::vector<int> fixed_vertices(const Scaffold& S) const {
-    std::vector<int> fixed;
-    for (const auto& [v, target] : constraints) fixed.push_back(v);
+    std::vector<int> fixed = constrained_vertices();
     fixed.insert(fixed.end(), S.box_vertices.begin(), S.box_vertices.end());
     return fixed;
   }
@@ -140,8 +139,7 @@ struct Pipeline {
     result.initial_energy = symmetric_dirichlet(V, F, UV);
     record(std::move(init));
 
-    std::vector<int> constrained;
-    for (const auto& [v, target] : constraints) constrained.push_back(v);
+    const std::vector<int> constrained = constrained_vertices();
 
     // 2. similarity_fit: closest rotation, scale and translation of P0 to the targets.
     auto t = StageControl::Clock::now();
