@@ -80,6 +80,18 @@ struct Pipeline {
     return fixed;
   }
 
+  // P ∪ S as one triangulation: its positions, faces and rest shapes (P's from 3D, S's as laid out).
+  void join(const Eigen::MatrixX2d& P, const Scaffold& S, Eigen::MatrixX2d& W, Eigen::MatrixXi& union_F,
+            RestShape& rest) const {
+    W = union_positions(P, S);
+    union_F = union_faces(F, S);
+    rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
+  }
+
+  void move_onto_targets(Eigen::MatrixX2d& W) const {
+    for (const auto& [v, target] : constraints) W.row(v) = target.transpose();
+  }
+
   // Steps 5–6 from the union layout W: flip removal, then up to `max_rounds` rounds of scaffold
   // remeshing + flip removal while flips remain. Returns the flips left (0 once P is injective:
   // a tangled scaffold around a P with a simple boundary is done, step 7 builds its own).
@@ -100,9 +112,7 @@ struct Pipeline {
       S.points = W.bottomRows(W.rows() - n);
       record(remesh_scaffold(P, S, options.remesh, control));
       ++result.remesh_rounds;
-      W = union_positions(P, S);
-      union_F = union_faces(F, S);
-      rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
+      join(P, S, W, union_F, rest);
     }
     return flips;
   }
@@ -120,10 +130,8 @@ struct Pipeline {
     pull.max_iterations = options.max_pull_iterations;
     record(pull_to_targets(V, F, P, constraints, options.pull_strength, 1e-3 * mean_edge, pull, control));
     S = build_scaffold(P, boundary_loop, targets, options.scaffold);
-    W = union_positions(P, S);
-    union_F = union_faces(F, S);
-    rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
-    for (const auto& [v, target] : constraints) W.row(v) = target.transpose();
+    join(P, S, W, union_F, rest);
+    move_onto_targets(W);
     return remove_flips_with_remeshing(W, S, union_F, rest, count_nonpositive_triangles(union_F, W),
                                        options.max_remesh_rounds);
   }
@@ -155,10 +163,11 @@ struct Pipeline {
     std::vector<Eigen::Vector2d> targets;
     for (const auto& [v, target] : constraints) targets.push_back(target);
     Scaffold S = build_scaffold(UV, boundary_loop, targets, options.scaffold);
-    Eigen::MatrixX2d W = union_positions(UV, S);
-    Eigen::MatrixXi union_F = union_faces(F, S);
     mesh_rest = rest_shape(V, F);
-    RestShape rest = concatenate(mesh_rest, scaffold_rest_shape(W, S.faces));
+    Eigen::MatrixX2d W;
+    Eigen::MatrixXi union_F;
+    RestShape rest;
+    join(UV, S, W, union_F, rest);
     StageStats scaffold;
     scaffold.stage = "scaffold";
     scaffold.seconds = seconds_since(t);
@@ -167,7 +176,7 @@ struct Pipeline {
     // 4. move the constrained vertices onto their targets: this is what creates the flips.
     t = StageControl::Clock::now();
     const Eigen::MatrixX2d P_fitted = UV;
-    for (const auto& [v, target] : constraints) W.row(v) = target.transpose();
+    move_onto_targets(W);
     StageStats move;
     move.stage = "move";
     move.flips_after = count_nonpositive_triangles(union_F, W);

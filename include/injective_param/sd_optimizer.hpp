@@ -493,8 +493,8 @@ inline double seconds_between(StageControl::Clock::time_point a, StageControl::C
 namespace sd_detail {
 
 // The SCAF loop of minimize_symmetric_dirichlet and pull_to_targets: with `pull`, the pulled
-// vertices are free and Φ gains pull_strength·E_mesh·Σ|x - t|²/Σ|x₀ - t|² (weight recomputed per
-// iteration from the current distances, so that the pull tightens as the vertices arrive).
+// vertices are free and Φ gains w·Σ|x - t|², w = pull_strength·E_mesh / Σ|x - t|² at the start of
+// each iteration, so that the pull tightens as the vertices arrive.
 inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::MatrixX2d& UV,
                             const std::vector<int>& fixed, const ConstraintMap* pull, double pull_strength,
                             double pull_tolerance, const SdOptions& options, const StageControl& control) {
@@ -534,15 +534,6 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   if (fixed.empty() && !pull) mesh_energy = sd_detail::rescale_optimally(mesh_rest, F, UV, mesh_energy);
   double closest = std::numeric_limits<double>::infinity();  // pull: smallest Σ|x - t|² so far
   int closest_iteration = 0;
-  auto pull_distance = [&]() {  // squared distances to the targets, and the largest distance
-    double sum = 0, largest = 0;
-    if (pull)
-      for (const auto& [v, target] : *pull) {
-        const double d2 = (UV.row(v).transpose() - target).squaredNorm();
-        sum += d2, largest = std::max(largest, std::sqrt(d2));
-      }
-    return std::make_pair(sum, largest);
-  };
 
   Eigen::SparseMatrix<double> H;
   Eigen::VectorXd gradient, direction;
@@ -567,7 +558,11 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     problem.scaffold_lambda =
         S.faces.rows() > 0 ? options.scaffold_weight * mesh_energy / static_cast<double>(S.faces.rows()) : 0.0;
     if (pull) {
-      const auto [sum, largest] = pull_distance();
+      double sum = 0, largest = 0;
+      for (const auto& [v, target] : *pull) {
+        const double d2 = (UV.row(v).transpose() - target).squaredNorm();
+        sum += d2, largest = std::max(largest, std::sqrt(d2));
+      }
       if (largest <= pull_tolerance) break;
       // Stalled: the pull and the distortion are in balance (or the barrier blocks the way).
       if (sum < 0.99 * closest) closest = sum, closest_iteration = iteration;
