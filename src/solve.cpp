@@ -130,15 +130,15 @@ struct Pipeline {
   // Step 5': from the fitted P0, SCAF with the constrained vertices free but pulled toward their
   // targets (pull_to_targets) drags them there through injective layouts only; the remaining
   // distance is then closed exactly and the few flips that makes are removed as in steps 5–6.
-  int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, Eigen::MatrixX2d& W,
-                     Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
+  int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, double strength,
+                     Eigen::MatrixX2d& W, Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
     double edge_sum = 0;
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int c = 0; c < 3; ++c) edge_sum += (P.row(F(f, c)) - P.row(F(f, (c + 1) % 3))).norm();
     const double mean_edge = edge_sum / (3.0 * static_cast<double>(F.rows()));
     SdOptions pull = options.sd;
     pull.max_iterations = options.max_pull_iterations;
-    record(pull_to_targets(V, F, P, constraints, options.pull_strength, 1e-3 * mean_edge, pull, control));
+    record(pull_to_targets(V, F, P, constraints, strength, 1e-3 * mean_edge, pull, control));
     S = build_scaffold(P, boundary_loop, targets, options.scaffold);
     join(P, S, W, union_F, rest);
     move_onto_targets(W);
@@ -199,13 +199,19 @@ struct Pipeline {
 
     // 5'. When the jump leaves folds that projection cannot undo (typically a constrained vertex
     // dragged many rings away from its neighbours), pull the vertices there through injective
-    // layouts instead, from the fitted P0.
-    if (flips > 0 && !control.expired()) flips = pull_then_snap(P_fitted, targets, W, S, union_F, rest);
+    // layouts instead, from the fitted P0, harder each time while flips remain.
     UV = W.topRows(n);
+    int fewest = flips;  // a failure returns the attempt that left the fewest flips
+    for (const double strength : options.pull_strengths) {
+      if (flips == 0 || control.expired()) break;
+      flips = pull_then_snap(P_fitted, targets, strength, W, S, union_F, rest);
+      if (flips < fewest) fewest = flips, UV = W.topRows(n);
+    }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
-      return finish(UV, why + ": " + describe_flips(flips, F, UV), start);
+      return finish(UV, why + ": " + describe_flips(fewest, F, UV), start);
     }
+    UV = W.topRows(n);
 
     // 7. lower the distortion with the constrained vertices fixed, staying injective.
     control.report("sd_optimizer", 0);
@@ -221,6 +227,9 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
              const Options& options) {
   validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
+  for (const double strength : options.pull_strengths)
+    if (!(strength > 0 && std::isfinite(strength)))
+      throw InputError("Options::pull_strengths must be positive and finite, got " + std::to_string(strength));
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
   if (options.time_limit_s > 0)
     pipeline.control.deadline = StageControl::Clock::now() +

@@ -103,6 +103,42 @@ TEST_CASE("solve: constrained vertices dragged many rings away take the pull fal
   require_certified(e, constraints, untangled);
 }
 
+TEST_CASE("solve: an impossible link is tried with every pull strength and the best attempt returned", "[solve]") {
+  // The saddle's centre vertex stays free while its neighbours are constrained to their Tutte
+  // positions mirrored: a clockwise link, inside which no point makes the fan counter-clockwise.
+  const Example e = load("saddle.obj");
+  const int centre = nearest(e.tutte, 0, 0);
+  ConstraintMap mirrored;
+  for (Eigen::Index f = 0; f < e.data.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (e.data.F(f, c) == centre)
+        for (int k = 1; k < 3; ++k) {
+          const int w = e.data.F(f, (c + k) % 3);
+          mirrored[w] = Eigen::Vector2d(2 * e.tutte(centre, 0) - e.tutte(w, 0), e.tutte(w, 1));
+        }
+  Options options;
+  options.pull_strengths = {1, 4};
+  const Result result = solve(e.data.V, e.data.F, mirrored, options);
+  INFO(result.message);
+  REQUIRE_FALSE(result.success);
+  // Flips left by each attempt: the jump, then one pull per strength, each followed by flip removal.
+  std::vector<int> left_by_attempt{-1};
+  for (const StageStats& s : result.stages) {
+    if (s.stage == "pull") left_by_attempt.push_back(-1);
+    if (s.stage == "flip_removal") left_by_attempt.back() = s.flips_after;
+  }
+  REQUIRE(left_by_attempt.size() == 3);
+  for (int left : left_by_attempt) CHECK(left > 0);
+  const int fewest = *std::min_element(left_by_attempt.begin(), left_by_attempt.end());
+  CHECK_THAT(result.message, Catch::Contains(": " + std::to_string(fewest) + " triangle(s) of P"));
+  const Certificate c = verify(e.data.V, e.data.F, result.uv, mirrored);
+  CHECK(c.flipped + c.degenerate <= fewest);
+  CHECK(c.constraints_satisfied);
+
+  options.pull_strengths = {1, -2};
+  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options), Catch::Contains("pull_strengths"));
+}
+
 TEST_CASE("solve: the ends of a strip constrained to cross", "[solve]") {
   // cylinder_270.obj is a 61×13 grid (vertex j*61 + i); its two short ends are columns 0 and 60.
   const Example e = load("cylinder_270.obj");

@@ -51,9 +51,14 @@ struct Options {
   int max_remesh_rounds = 10;  // remesh + flip-removal rounds before giving up (paper: 10)
   int remesh_stall_rounds = 3;  // ... or after this many rounds in a row without fewer flips (0 =
                                 // never): on 350 benchmark cases no such run preceded a success
-  int max_pull_iterations = 200;  // when the jump to the targets fails: SCAF iterations pulling
-                                  // the constrained vertices there through injective layouts
-  double pull_strength = 1.0;     // the pull's share of the objective, relative to E_mesh
+  int max_pull_iterations = 1000;  // when the jump to the targets fails: SCAF iterations pulling
+                                   // the constrained vertices there through injective layouts
+                                   // (a pull also stops when it stalls)
+  std::vector<double> pull_strengths = {1, 10, 100};  // the pull's share of the objective,
+                                  // relative to E_mesh, tried in turn from the fitted P0 while
+                                  // flips remain: a harder pull gets closer before the distortion
+                                  // stalls it. Of 56 benchmark failures of {1} with 200 iterations,
+                                  // {1, 10, 100} rescued 7, with 1000 iterations 9
   double time_limit_s = 0;     // wall-clock budget for the whole solve; 0 = none
   std::function<void(const Progress&)> progress;  // called from the solving thread
 };
