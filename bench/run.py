@@ -6,6 +6,8 @@
                          [--build-corpus] [--filter REGEX] [--max-vertices N] [--solve-args ARGS]
                          [--update-readme]
     python3 bench/run.py --check-only RUN_DIR      re-certify the output files of an earlier run
+    python3 bench/run.py --summarize RUN_DIR [--update-readme]
+                                                   rewrite an earlier run's summary from its results
 
 Per case: `injective-param solve MESH CONSTRAINTS -o out.obj --report report.json --svg out.svg
 --time-limit S --quiet` (killed S + 30 s after its start if still running), peak memory from
@@ -412,6 +414,80 @@ def sha256(path):
     return make_corpus.sha256(path)
 
 
+TURN_RINGS = 4          # constrained vertices this many edges apart or closer count as a close pair
+TURN_HARD_DEGREES = 120  # ... and a pair whose joining vector turns more than this is "turned"
+
+
+def read_obj_layout(path):
+    """vt rows and the faces' vertex indices of an OBJ written with vt index = vertex index."""
+    uv, faces = [], []
+    with open(path) as f:
+        for line in f:
+            fields = line.split()
+            if not fields:
+                continue
+            if fields[0] == "vt":
+                uv.append((float(fields[1]), float(fields[2])))
+            elif fields[0] == "f":
+                faces.append([int(c.split("/")[0]) - 1 for c in fields[1:4]])
+    return uv, faces
+
+
+def most_turned_close_pair(reference_path, constraints_path):
+    """Of the constrained vertices at most TURN_RINGS edges apart, the pair whose joining vector
+    turns the most from the reference layout to the targets: (a, b, edges, degrees), or None.
+    Two close vertices asked to trade places (a turn near 180°) must pass each other through the
+    few free vertices between them, which the fixed connectivity may not allow."""
+    uv, faces = read_obj_layout(reference_path)
+    targets = {}
+    with open(constraints_path) as f:
+        for line in f:
+            fields = line.split("#")[0].split()
+            if len(fields) == 3:
+                targets[int(fields[0])] = (float(fields[1]), float(fields[2]))
+    neighbours = {}
+    for face in faces:
+        for k in range(3):
+            neighbours.setdefault(face[k], set()).update((face[(k + 1) % 3], face[(k + 2) % 3]))
+    best = None
+    for a in sorted(targets):
+        depth, frontier = {a: 0}, [a]
+        for ring in range(1, TURN_RINGS + 1):
+            reached = []
+            for v in frontier:
+                for w in neighbours.get(v, ()):
+                    if w not in depth:
+                        depth[w] = ring
+                        reached.append(w)
+            frontier = reached
+        for b in sorted(targets):
+            if b <= a or b not in depth:
+                continue
+            r = (uv[b][0] - uv[a][0], uv[b][1] - uv[a][1])
+            t = (targets[b][0] - targets[a][0], targets[b][1] - targets[a][1])
+            turn = abs(math.degrees(math.atan2(r[0] * t[1] - r[1] * t[0], r[0] * t[0] + r[1] * t[1])))
+            if best is None or turn > best[3]:
+                best = (a, b, depth[b], turn)
+    return best
+
+
+def turned_pair(r, corpus_dir):
+    """For a corpus case: {"turned_pair": its most turned close pair in words, "turn_degrees": the
+    turn}, both None when there is no close pair or the reference layout cannot be read."""
+    none = {"turned_pair": None, "turn_degrees": None}
+    if r["set"] != "corpus" or not r.get("disk_file") or not r.get("constraints_file"):
+        return none
+    reference = corpus_dir / (str(Path(r["disk_file"]).with_suffix("")) + ".ref.obj")
+    try:
+        pair = most_turned_close_pair(reference, corpus_dir / r["constraints_file"])
+    except (OSError, ValueError, IndexError):
+        return none
+    if pair is None:
+        return none
+    a, b, edges, turn = pair
+    return {"turned_pair": f"{a} and {b}, {edges} edges apart, turned {turn:.0f}°", "turn_degrees": round(turn, 1)}
+
+
 def summarize(rows, info):
     for r in rows:
         r["success"] = int(r["success"])
@@ -467,10 +543,19 @@ def summarize(rows, info):
                                                "met": None if med10k is None else med10k < TARGET_MEDIAN_S},
         "scaling_slope": {"target": f"< {TARGET_SLOPE:g}", "value": summary["scaling"]["slope"],
                           "met": None if fit is None else fit[0] < TARGET_SLOPE}}
+    corpus_dir = Path(info.get("corpus_dir", "."))
+    turns = {r["case_id"]: turned_pair(r, corpus_dir) for r in corpus}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
-                            "kind": r["failure_kind"], "reason": r["failure_reason"]}
+                            "kind": r["failure_kind"], "reason": r["failure_reason"],
+                            **turns.get(r["case_id"], {"turned_pair": None, "turn_degrees": None})}
                            for r in rows if not r["success"]]
+    hard = {cid for cid, t in turns.items() if (t["turn_degrees"] or 0) > TURN_HARD_DEGREES}
+    summary["turned_pairs"] = {"rings": TURN_RINGS, "degrees": TURN_HARD_DEGREES,
+                               "failed": len([r for r in corpus if not r["success"] and r["case_id"] in hard]),
+                               "failed_of": len([r for r in corpus if not r["success"]]),
+                               "certified": len([r for r in corpus if r["success"] and r["case_id"] in hard]),
+                               "certified_of": len([r for r in corpus if r["success"]])}
     summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
                                 for r in rows if int(r["disagreement"] or 0)]
     return summary
@@ -555,8 +640,16 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
     if fails:
         shown = fails if failures_limit is None else fails[:failures_limit]
         lines += [f"Failures ({len(fails)}):", ""]
-        lines += table(["case", "vertices", "constraints", "kind", "reason"],
-                       [[f["case_id"], f["vertices"], f["constraints"], f["kind"], f["reason"].replace("|", "/")]
+        tp = s.get("turned_pairs")
+        if tp and tp["failed_of"]:
+            lines += [f"In {tp['failed']} of the {tp['failed_of']} corpus failures (and in {tp['certified']} of the "
+                      f"{tp['certified_of']} certified cases), two constrained vertices at most {tp['rings']} edges "
+                      f"apart are asked to turn the segment joining them by more than {tp['degrees']}° from the "
+                      "disk's reference layout to their targets: they must pass each other through the few free "
+                      "vertices between them. Column *turned pair*: the case's most turned such pair.", ""]
+        lines += table(["case", "vertices", "constraints", "kind", "turned pair", "reason"],
+                       [[f["case_id"], f["vertices"], f["constraints"], f["kind"], f.get("turned_pair") or "",
+                         f["reason"].replace("|", "/")]
                         for f in shown])
         if len(shown) < len(fails):
             lines += ["", f"… and {len(fails) - len(shown)} more, all listed in `bench/latest/summary.md`."]
@@ -703,6 +796,19 @@ def check_only(run_dir, cli_arg):
     return 0 if not problems else 3
 
 
+def summarize_again(run_dir, out_dir, update_readme):
+    info = load_json(run_dir / "run_info.json")
+    if not info or not (run_dir / "results.csv").exists():
+        print(f"run.py: error: {run_dir} has no run_info.json and results.csv", file=sys.stderr)
+        return 1
+    with open(run_dir / "results.csv") as f:
+        rows = list(csv.DictReader(f))
+    summary = finish(rows, info, run_dir, out_dir, update_readme)
+    for line in headline(summary):
+        log(line)
+    return 0
+
+
 # ---------------------------------------------------------------- main
 
 def find_rss_helper(args):
@@ -768,6 +874,9 @@ def main(argv=None):
     p.add_argument("--update-readme", action="store_true",
                    help="publish to bench/latest/ and rewrite the marked sections of bench/README.md, README.md")
     p.add_argument("--check-only", metavar="RUN_DIR", help="re-certify the outputs of an earlier run")
+    p.add_argument("--summarize", metavar="RUN_DIR",
+                   help="rewrite the summary, plots and (with --update-readme) READMEs of an earlier run "
+                        "from its results.csv, without running anything")
     p.add_argument("--known-failures", metavar="FILE",
                    help="case ids (one per line, # comments) expected to fail: exit 0 when exactly these fail")
     args = p.parse_args(argv)
@@ -777,6 +886,8 @@ def main(argv=None):
         args.cli_dir = cli.parent   # ip-corpus and ip-peak-rss are looked for in the same build first
         if args.check_only:
             return check_only(args.check_only, str(cli))
+        if args.summarize:
+            return summarize_again(Path(args.summarize).resolve(), Path(args.out).resolve(), args.update_readme)
         corpus_dir, corpus_info, manifest_rows = ensure_corpus(args)
         rss_helper = find_rss_helper(args)
     except (make_corpus.CorpusError, subprocess.CalledProcessError, OSError) as error:
