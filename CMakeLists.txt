@@ -25,6 +25,7 @@ endif()
 add_library(injective_param STATIC
   src/io.cpp
   src/mesh.cpp
+  src/pull_path.cpp
   src/report.cpp
   src/scaffold.cpp
   src/solve.cpp

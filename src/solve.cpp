@@ -1,5 +1,6 @@
 // solve(): the pipeline of DESIGN.md, step by step.
 #include <injective_param/injective_param.hpp>
+#include <injective_param/pull_path.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -130,14 +131,30 @@ struct Pipeline {
   // Step 5': from the fitted P0, SCAF with the constrained vertices free but pulled toward their
   // targets (pull_to_targets) drags them there through injective layouts only; the remaining
   // distance is then closed exactly and the few flips that makes are removed as in steps 5–6.
+  // With path_steps > 1 the pull first follows PullPath's as-rigid-as-possible paths, to
+  // path_steps - 1 intermediate targets, each held loosely (a twentieth of an edge).
   int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, double strength,
-                     Eigen::MatrixX2d& W, Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
+                     int path_steps, Eigen::MatrixX2d& W, Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
     double edge_sum = 0;
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int c = 0; c < 3; ++c) edge_sum += (P.row(F(f, c)) - P.row(F(f, (c + 1) % 3))).norm();
     const double mean_edge = edge_sum / (3.0 * static_cast<double>(F.rows()));
     SdOptions pull = options.sd;
     pull.max_iterations = options.max_pull_iterations;
+    if (path_steps > 1) {
+      std::vector<Eigen::Vector2d> from;
+      for (const auto& [v, target] : constraints) from.push_back(P.row(v).transpose());
+      const PullPath path(from, targets);
+      SdOptions leg = pull;
+      leg.max_iterations = std::max(10, options.max_pull_iterations / (2 * path_steps));
+      for (int step = 1; step < path_steps && !control.expired(); ++step) {
+        const std::vector<Eigen::Vector2d> x = path.at(static_cast<double>(step) / path_steps);
+        ConstraintMap waypoint;
+        std::size_t j = 0;
+        for (const auto& [v, target] : constraints) waypoint[v] = x[j++];
+        record(pull_to_targets(V, F, P, waypoint, strength, 0.05 * mean_edge, leg, control));
+      }
+    }
     record(pull_to_targets(V, F, P, constraints, strength, 1e-3 * mean_edge, pull, control));
     S = build_scaffold(P, boundary_loop, targets, options.scaffold);
     join(P, S, W, union_F, rest);
@@ -202,10 +219,14 @@ struct Pipeline {
     // layouts instead, from the fitted P0, harder each time while flips remain.
     UV = W.topRows(n);
     int fewest = flips;  // a failure returns the attempt that left the fewest flips
-    for (const double strength : options.pull_strengths) {
-      if (flips == 0 || control.expired()) break;
-      flips = pull_then_snap(P_fitted, targets, strength, W, S, union_F, rest);
-      if (flips < fewest) fewest = flips, UV = W.topRows(n);
+    // Straight pulls first, then (pull_path_steps > 1) the same strengths along turning paths.
+    for (const int path_steps : {1, options.pull_path_steps}) {
+      for (const double strength : options.pull_strengths) {
+        if (flips == 0 || control.expired()) break;
+        flips = pull_then_snap(P_fitted, targets, strength, path_steps, W, S, union_F, rest);
+        if (flips < fewest) fewest = flips, UV = W.topRows(n);
+      }
+      if (options.pull_path_steps <= 1) break;
     }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";

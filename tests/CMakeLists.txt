@@ -26,7 +26,7 @@ target_compile_definitions(injective_param_tests PRIVATE
   INJECTIVE_PARAM_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 catch_discover_tests(injective_param_tests)
 
-foreach(module IN ITEMS similarity_fit scaffold sd_optimizer flip_removal remesh solve)
+foreach(module IN ITEMS similarity_fit scaffold sd_optimizer flip_removal remesh pull_path solve)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${module}.cpp)
     injective_param_test(${module})
   endif()

@@ -118,6 +118,7 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and the b
         }
   Options options;
   options.pull_strengths = {1, 4};
+  options.pull_path_steps = 1;  // one "pull" stage per attempt
   const Result result = solve(e.data.V, e.data.F, mirrored, options);
   INFO(result.message);
   REQUIRE_FALSE(result.success);

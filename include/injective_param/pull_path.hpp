@@ -1,0 +1,40 @@
+// injective_param/pull_path.hpp — as-rigid-as-possible paths for the constrained vertices.
+//
+//   PullPath path(from, to)   from, to: k points each, the constrained vertices where the pull
+//                             starts (the fitted P0) and their targets. Triangulates `from`
+//                             (Delaunay, CGAL) and splits each triangle's affine map from → to
+//                             into a rotation R(θ) and a symmetric stretch S.
+//   points = path.at(t)       t in [0, 1]: the k points at time t; at(0) = from, at(1) = to (to
+//                             rounding). Each triangle's map at time t is R(tθ)((1 - t)I + tS), the
+//                             angles unwrapped across neighbouring triangles, and the points are
+//                             the least-squares fit to those maps with their centroid moving on a
+//                             straight line (Alexa, Cohen-Or, Levin, "As-rigid-as-possible shape
+//                             interpolation", 2000). Fewer than 3 points, all on a line, or two
+//                             start points coinciding: straight lines.
+//
+// Why: two constrained vertices a few edges apart that trade places meet head-on on straight
+// lines, and the pull stalls with the mesh between them crushed; along these paths they turn
+// around each other instead.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <vector>
+
+namespace injective_param {
+
+class PullPath {
+ public:
+  PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<Eigen::Vector2d>& to);
+  std::vector<Eigen::Vector2d> at(double t) const;
+
+ private:
+  std::vector<Eigen::Vector2d> from_, to_;
+  std::vector<std::array<int, 3>> triangles_;
+  std::vector<double> theta_, weight_;
+  std::vector<Eigen::Matrix2d> stretch_;
+  std::vector<Eigen::Matrix<double, 3, 2>> gradients_;  // of the hat functions over `from`
+};
+
+}  // namespace injective_param

@@ -1,0 +1,41 @@
+// PullPath: ends where asked, and turns a swapped pair around instead of through each other.
+#include <injective_param/errors.hpp>
+#include <injective_param/pull_path.hpp>
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+
+using namespace injective_param;
+
+TEST_CASE("PullPath starts at the start and ends at the targets", "[pull_path]") {
+  const std::vector<Eigen::Vector2d> from{{0, 0}, {3, 0}, {1, 2}, {4, 3}, {-1, 4}};
+  const std::vector<Eigen::Vector2d> to{{1, 1}, {2, -3}, {5, 2}, {0, 0}, {3, 3}};
+  const PullPath path(from, to);
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    CHECK((path.at(0)[i] - from[i]).norm() < 1e-9);
+    CHECK((path.at(1)[i] - to[i]).norm() < 1e-9);
+  }
+  CHECK_THROWS_AS(PullPath(from, {{0, 0}}), InputError);
+}
+
+TEST_CASE("PullPath turns a half-turned triangle around its centre, keeping its size", "[pull_path]") {
+  // Straight lines would take a and b through each other at t = 1/2.
+  const std::vector<Eigen::Vector2d> from{{-1, 0}, {1, 0}, {0, 1}};
+  const std::vector<Eigen::Vector2d> to{{1, 0}, {-1, 0}, {0, -1}};
+  const PullPath path(from, to);
+  for (int step = 0; step <= 10; ++step) {
+    const std::vector<Eigen::Vector2d> x = path.at(step / 10.0);
+    CHECK((x[0] - x[1]).norm() == Approx(2.0).epsilon(1e-9));
+    CHECK((x[0] - x[2]).norm() == Approx(std::sqrt(2.0)).epsilon(1e-9));
+  }
+}
+
+TEST_CASE("PullPath: two points, points on a line or coinciding start points move on straight lines", "[pull_path]") {
+  const PullPath pair({{0, 0}, {1, 0}}, {{2, 2}, {3, 4}});
+  CHECK((pair.at(0.5)[1] - Eigen::Vector2d(2, 2)).norm() < 1e-12);
+  const PullPath line({{0, 0}, {1, 0}, {2, 0}}, {{0, 1}, {1, 1}, {2, 1}});
+  CHECK((line.at(0.25)[2] - Eigen::Vector2d(2, 0.25)).norm() < 1e-12);
+  const PullPath twice({{0, 0}, {1, 0}, {0, 1}, {1, 0}}, {{0, 0}, {2, 0}, {0, 1}, {3, 0}});
+  CHECK((twice.at(0.5)[3] - Eigen::Vector2d(2, 0)).norm() < 1e-12);
+}
