@@ -1,16 +1,17 @@
 // PullPath: as-rigid-as-possible interpolation of the constrained vertices' positions.
 #include <injective_param/errors.hpp>
+#include <injective_param/flip_removal.hpp>
 #include <injective_param/pull_path.hpp>
 
 #include <CGAL/Delaunay_triangulation_2.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Triangulation_face_base_with_info_2.h>
 #include <CGAL/Triangulation_vertex_base_with_info_2.h>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
 
 #include <cmath>
-#include <map>
 
 namespace injective_param {
 
@@ -21,18 +22,18 @@ PullPath::PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<E
                      std::to_string(to.size()) + " end points");
   if (from.size() < 3) return;
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;
-  using Delaunay = CGAL::Delaunay_triangulation_2<K, CGAL::Triangulation_data_structure_2<Vb>>;
+  using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;  // index into from/to
+  using Fb = CGAL::Triangulation_face_base_with_info_2<int, K>;    // index into triangles_
+  using Delaunay = CGAL::Delaunay_triangulation_2<K, CGAL::Triangulation_data_structure_2<Vb, Fb>>;
   std::vector<std::pair<K::Point_2, int>> points;
   for (std::size_t i = 0; i < from.size(); ++i) points.push_back({K::Point_2(from[i].x(), from[i].y()), static_cast<int>(i)});
-  const Delaunay dt(points.begin(), points.end());
+  Delaunay dt(points.begin(), points.end());
   // Coincident start points would leave one of them in no triangle: straight lines then.
   if (dt.number_of_vertices() != from.size()) return;
 
   std::vector<Delaunay::Face_handle> handles;
-  std::map<Delaunay::Face_handle, int> index;
   for (auto f = dt.finite_faces_begin(); f != dt.finite_faces_end(); ++f) {
-    index[f] = static_cast<int>(handles.size());
+    f->info() = static_cast<int>(handles.size());
     handles.push_back(f);
     triangles_.push_back({f->vertex(0)->info(), f->vertex(1)->info(), f->vertex(2)->info()});
   }
@@ -51,9 +52,7 @@ PullPath::PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<E
     weight_[f] = 0.5 * std::abs(start.determinant());
     total += weight_[f];
     const Eigen::Matrix2d B = start.inverse();
-    gradients_[f].row(1) = B.row(0);
-    gradients_[f].row(2) = B.row(1);
-    gradients_[f].row(0) = -B.row(0) - B.row(1);
+    gradients_[f] = flip_removal_detail::gradient_rows(B);
     // The rotation of the polar decomposition is the phase of A's conformal part.
     const Eigen::Matrix2d A = end * B;
     angle[f] = std::atan2(A(1, 0) - A(0, 1), A(0, 0) + A(1, 1));
@@ -73,7 +72,7 @@ PullPath::PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<E
       for (int e = 0; e < 3; ++e) {
         const Delaunay::Face_handle g = handles[f]->neighbor(e);
         if (dt.is_infinite(g)) continue;
-        const int gi = index.at(g);
+        const int gi = g->info();
         if (seen[gi]) continue;
         seen[gi] = 1;
         double a = angle[gi];

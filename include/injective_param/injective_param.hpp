@@ -12,8 +12,9 @@
 // go back to 5 while flips remain, 7 sd_optimizer. If flips still remain after 6 (a constrained
 // vertex dragged many rings away), 5' restarts from the fitted P0 and pulls the constrained
 // vertices to their targets through injective layouts (pull_to_targets), then runs 5–6 again
-// from there: harder each time, then along turning paths (pull_path.hpp). Result::success is true only when verify()
-// certifies the final layout: globally injective (exact predicates) and every constraint met.
+// from there: harder each time, then along turning paths (pull_path.hpp). Result::success is
+// true only when verify() certifies the final layout: globally injective (exact predicates) and
+// every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
 // input throws InputError. Including this header never pulls in CGAL.
 #pragma once
