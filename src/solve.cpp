@@ -128,32 +128,63 @@ struct Pipeline {
     return flips;
   }
 
+  // The routes of step 5', tried in this order while flips remain.
+  enum class Route {
+    straight,        // every constrained vertex straight to its target
+    farthest_first,  // the farthest constrained vertices first, the others join in groups
+    turning,         // along PullPath's as-rigid-as-possible paths
+  };
+
+  // The intermediate goals on the way from P to the targets along `route` (none for straight).
+  // Farthest first: each goal holds the farthest part of the constrained vertices at their
+  // targets and leaves the others free, so that the mesh carries them along instead of holding
+  // shut the gaps that the long-travelling vertices must pass through.
+  std::vector<ConstraintMap> waypoints(const Eigen::MatrixX2d& P, Route route) const {
+    std::vector<ConstraintMap> goals;
+    if (route == Route::farthest_first) {
+      std::vector<std::pair<double, int>> by_distance;  // (-distance, vertex): farthest first, ties by id
+      for (const auto& [v, target] : constraints) by_distance.emplace_back(-(P.row(v).transpose() - target).norm(), v);
+      std::sort(by_distance.begin(), by_distance.end());
+      const std::size_t k = by_distance.size(), groups = static_cast<std::size_t>(options.pull_groups);
+      for (std::size_t group = 1, previous = 0; group < groups; ++group) {
+        const std::size_t count = (k * group + groups - 1) / groups;
+        if (count == previous || count == k) continue;
+        ConstraintMap& goal = goals.emplace_back();
+        for (std::size_t j = 0; j < count; ++j) goal.emplace(by_distance[j].second, constraints.at(by_distance[j].second));
+        previous = count;
+      }
+    } else if (route == Route::turning) {
+      std::vector<Eigen::Vector2d> from, to;
+      for (const auto& [v, target] : constraints) from.push_back(P.row(v).transpose()), to.push_back(target);
+      const PullPath path(from, to);
+      for (int step = 1; step < options.pull_path_steps; ++step) {
+        const std::vector<Eigen::Vector2d> x = path.at(static_cast<double>(step) / options.pull_path_steps);
+        ConstraintMap& goal = goals.emplace_back();
+        std::size_t j = 0;
+        for (const auto& [v, target] : constraints) goal.emplace(v, x[j++]);
+      }
+    }
+    return goals;
+  }
+
   // Step 5': from the fitted P0, SCAF with the constrained vertices free but pulled toward their
-  // targets (pull_to_targets) drags them there through injective layouts only; the remaining
-  // distance is then closed exactly and the few flips that makes are removed as in steps 5–6.
-  // With path_steps > 1 the pull first follows PullPath's as-rigid-as-possible paths, to
-  // path_steps - 1 intermediate targets, each held loosely (a twentieth of an edge).
+  // targets (pull_to_targets) drags them there through injective layouts only, by way of the
+  // route's waypoints, each held loosely (a twentieth of an edge); the remaining distance is then
+  // closed exactly and the few flips that makes are removed as in steps 5–6.
   int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, double strength,
-                     int path_steps, Eigen::MatrixX2d& W, Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
+                     Route route, Eigen::MatrixX2d& W, Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
     double edge_sum = 0;
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int c = 0; c < 3; ++c) edge_sum += (P.row(F(f, c)) - P.row(F(f, (c + 1) % 3))).norm();
     const double mean_edge = edge_sum / (3.0 * static_cast<double>(F.rows()));
     SdOptions pull = options.sd;
     pull.max_iterations = options.max_pull_iterations;
-    if (path_steps > 1) {
-      std::vector<Eigen::Vector2d> from;
-      for (const auto& [v, target] : constraints) from.push_back(P.row(v).transpose());
-      const PullPath path(from, targets);
-      SdOptions leg = pull;
-      leg.max_iterations = std::max(10, options.max_pull_iterations / (2 * path_steps));
-      for (int step = 1; step < path_steps && !control.expired(); ++step) {
-        const std::vector<Eigen::Vector2d> x = path.at(static_cast<double>(step) / path_steps);
-        ConstraintMap waypoint;
-        std::size_t j = 0;
-        for (const auto& [v, target] : constraints) waypoint[v] = x[j++];
-        record(pull_to_targets(V, F, P, waypoint, strength, 0.05 * mean_edge, leg, control));
-      }
+    const std::vector<ConstraintMap> goals = waypoints(P, route);
+    SdOptions leg = pull;
+    leg.max_iterations = std::max(10, options.max_pull_iterations / (2 * static_cast<int>(goals.size() + 1)));
+    for (const ConstraintMap& goal : goals) {
+      if (control.expired()) break;
+      record(pull_to_targets(V, F, P, goal, strength, 0.05 * mean_edge, leg, control));
     }
     record(pull_to_targets(V, F, P, constraints, strength, 1e-3 * mean_edge, pull, control));
     S = build_scaffold(P, boundary_loop, targets, options.scaffold);
@@ -219,14 +250,14 @@ struct Pipeline {
     // layouts instead, from the fitted P0, harder each time while flips remain.
     UV = W.topRows(n);
     int fewest = flips;  // a failure returns the attempt that left the fewest flips
-    // Straight pulls first, then (pull_path_steps > 1) the same strengths along turning paths.
-    for (const int path_steps : {1, options.pull_path_steps}) {
+    for (const Route route : {Route::straight, Route::farthest_first, Route::turning}) {
+      if (route == Route::farthest_first && options.pull_groups <= 1) continue;
+      if (route == Route::turning && options.pull_path_steps <= 1) continue;
       for (const double strength : options.pull_strengths) {
         if (flips == 0 || control.expired()) break;
-        flips = pull_then_snap(P_fitted, targets, strength, path_steps, W, S, union_F, rest);
+        flips = pull_then_snap(P_fitted, targets, strength, route, W, S, union_F, rest);
         if (flips < fewest) fewest = flips, UV = W.topRows(n);
       }
-      if (options.pull_path_steps <= 1) break;
     }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";

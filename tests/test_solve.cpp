@@ -118,7 +118,8 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and the b
         }
   Options options;
   options.pull_strengths = {1, 4};
-  options.pull_path_steps = 1;  // one "pull" stage per attempt
+  options.pull_groups = 1;      // one "pull" stage per attempt
+  options.pull_path_steps = 1;
   const Result result = solve(e.data.V, e.data.F, mirrored, options);
   INFO(result.message);
   REQUIRE_FALSE(result.success);
@@ -138,6 +139,33 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and the b
 
   options.pull_strengths = {1, -2};
   CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options), Catch::Contains("pull_strengths"));
+}
+
+TEST_CASE("solve: constrained vertices trading places are pulled farthest first", "[solve]") {
+  // Seven vertices of bumpy_square.obj trade places: each target is the position of another one
+  // in a reference layout (the benchmark's `fold` regime, seed 1). The jump, the straight pulls and
+  // the turning paths all leave folds; pulling the farthest travellers first certifies it.
+  const Example e = load("bumpy_square.obj");
+  const ConstraintMap swapped{{788, {-0.17832215201515145, 0.45640200524136393}},
+                              {840, {-0.38592923114435934, -0.24715049924247653}},
+                              {1373, {-0.84915718052268252, -0.31428653032936277}},
+                              {1694, {-1.0814190991869512, -0.16227681461245691}},
+                              {1744, {-1.2424927765845937, -0.11620016143882403}},
+                              {1837, {-1.3967650188885852, -0.14637873515049149}},
+                              {1974, {0.12666589917991472, 0.22840011110437844}}};
+  Options without;
+  without.pull_groups = 1;
+  const Result other_routes = solve(e.data.V, e.data.F, swapped, without);
+  INFO(other_routes.message);
+  CHECK_FALSE(other_routes.success);
+
+  const Result result = solve(e.data.V, e.data.F, swapped);
+  require_certified(e, swapped, result);
+  CHECK(result.flips_after_move > 0);
+  // The straight pulls, one per strength, then farthest first: two groups and all, per strength.
+  const auto pulls = std::count_if(result.stages.begin(), result.stages.end(),
+                                   [](const StageStats& s) { return s.stage == "pull"; });
+  CHECK(pulls > static_cast<long>(Options{}.pull_strengths.size()));
 }
 
 TEST_CASE("solve: the ends of a strip constrained to cross", "[solve]") {

@@ -12,9 +12,9 @@
 // go back to 5 while flips remain, 7 sd_optimizer. If flips still remain after 6 (a constrained
 // vertex dragged many rings away), 5' restarts from the fitted P0 and pulls the constrained
 // vertices to their targets through injective layouts (pull_to_targets), then runs 5–6 again
-// from there: harder each time, then along turning paths (pull_path.hpp). Result::success is
-// true only when verify() certifies the final layout: globally injective (exact predicates) and
-// every constraint met.
+// from there: harder each time, then farthest first, then along turning paths (pull_path.hpp).
+// Result::success is true only when verify() certifies the final layout: globally injective
+// (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
 // input throws InputError. Including this header never pulls in CGAL.
 #pragma once
@@ -60,10 +60,14 @@ struct Options {
                                   // flips remain: a harder pull gets closer before the distortion
                                   // stalls it. Of 56 benchmark failures of {1} with 200 iterations,
                                   // {1, 10, 100} rescued 7, with 1000 iterations 9
+  int pull_groups = 3;  // then the same pulls farthest first: the constrained vertices join in
+                        // this many groups, farthest from their targets first, the others free
+                        // until their turn; <= 1 = none. Measured below, with pull_path_steps
   int pull_path_steps = 5;  // then the same pulls again along as-rigid-as-possible paths in this
                             // many legs (pull_path.hpp), turning close swapped pairs around each
-                            // other: 5 of the 35 benchmark failures (<= 5.1k vertices) of the
-                            // straight pulls certified; <= 1 = straight pulls only
+                            // other; <= 1 = none. Of the 30 benchmark failures (<= 3.2k vertices)
+                            // of the straight pulls, farthest first in 3 groups certified 7, in 5
+                            // groups 6, and the turning paths 4
   double time_limit_s = 0;     // wall-clock budget for the whole solve; 0 = none
   std::function<void(const Progress&)> progress;  // called from the solving thread
 };
