@@ -145,7 +145,8 @@ struct Pipeline {
       std::vector<std::pair<double, int>> by_distance;  // (-distance, vertex): farthest first, ties by id
       for (const auto& [v, target] : constraints) by_distance.emplace_back(-(P.row(v).transpose() - target).norm(), v);
       std::sort(by_distance.begin(), by_distance.end());
-      const std::size_t k = by_distance.size(), groups = static_cast<std::size_t>(options.pull_groups);
+      const std::size_t k = by_distance.size();
+      const std::size_t groups = std::min(static_cast<std::size_t>(options.pull_groups), k);  // >= 1 vertex each
       for (std::size_t group = 1, previous = 0; group < groups; ++group) {
         const std::size_t count = (k * group + groups - 1) / groups;
         if (count == previous || count == k) continue;
@@ -169,17 +170,17 @@ struct Pipeline {
 
   // Step 5': from the fitted P0, SCAF with the constrained vertices free but pulled toward their
   // targets (pull_to_targets) drags them there through injective layouts only, by way of the
-  // route's waypoints, each held loosely (a twentieth of an edge); the remaining distance is then
+  // waypoints `goals`, each held loosely (a twentieth of an edge); the remaining distance is then
   // closed exactly and the few flips that makes are removed as in steps 5–6.
   int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, double strength,
-                     Route route, Eigen::MatrixX2d& W, Scaffold& S, Eigen::MatrixXi& union_F, RestShape& rest) {
+                     const std::vector<ConstraintMap>& goals, Eigen::MatrixX2d& W, Scaffold& S,
+                     Eigen::MatrixXi& union_F, RestShape& rest) {
     double edge_sum = 0;
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int c = 0; c < 3; ++c) edge_sum += (P.row(F(f, c)) - P.row(F(f, (c + 1) % 3))).norm();
     const double mean_edge = edge_sum / (3.0 * static_cast<double>(F.rows()));
     SdOptions pull = options.sd;
     pull.max_iterations = options.max_pull_iterations;
-    const std::vector<ConstraintMap> goals = waypoints(P, route);
     SdOptions leg = pull;
     leg.max_iterations = std::max(10, options.max_pull_iterations / (2 * static_cast<int>(goals.size() + 1)));
     for (const ConstraintMap& goal : goals) {
@@ -253,9 +254,11 @@ struct Pipeline {
     for (const Route route : {Route::straight, Route::farthest_first, Route::turning}) {
       if (route == Route::farthest_first && options.pull_groups <= 1) continue;
       if (route == Route::turning && options.pull_path_steps <= 1) continue;
+      const std::vector<ConstraintMap> goals = waypoints(P_fitted, route);
+      if (route != Route::straight && goals.empty()) continue;  // it would repeat the straight pulls
       for (const double strength : options.pull_strengths) {
         if (flips == 0 || control.expired()) break;
-        flips = pull_then_snap(P_fitted, targets, strength, route, W, S, union_F, rest);
+        flips = pull_then_snap(P_fitted, targets, strength, goals, W, S, union_F, rest);
         if (flips < fewest) fewest = flips, UV = W.topRows(n);
       }
     }

@@ -118,7 +118,8 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and the b
         }
   Options options;
   options.pull_strengths = {1, 4};
-  options.pull_groups = 1;      // one "pull" stage per attempt
+  // One "pull" stage per attempt: no farthest-first groups, no turning legs.
+  options.pull_groups = 1;
   options.pull_path_steps = 1;
   const Result result = solve(e.data.V, e.data.F, mirrored, options);
   INFO(result.message);
@@ -163,9 +164,11 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   require_certified(e, swapped, result);
   CHECK(result.flips_after_move > 0);
   // The straight pulls, one per strength, then farthest first: two groups and all, per strength.
-  const auto pulls = std::count_if(result.stages.begin(), result.stages.end(),
+  const long strengths = static_cast<long>(Options{}.pull_strengths.size());
+  const long pulls = std::count_if(result.stages.begin(), result.stages.end(),
                                    [](const StageStats& s) { return s.stage == "pull"; });
-  CHECK(pulls > static_cast<long>(Options{}.pull_strengths.size()));
+  CHECK(pulls >= strengths + 3);
+  CHECK((pulls - strengths) % 3 == 0);
 }
 
 TEST_CASE("solve: the ends of a strip constrained to cross", "[solve]") {
