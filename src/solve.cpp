@@ -135,13 +135,14 @@ struct Pipeline {
     turning,         // along PullPath's as-rigid-as-possible paths
   };
 
-  // The intermediate goals on the way from P to the targets along `route` (none for straight).
+  // The intermediate goals on the way from P to the targets along `route`: none for straight, and
+  // none when the options switch the route off (pull_groups or pull_path_steps <= 1).
   // Farthest first: each goal holds the farthest part of the constrained vertices at their
   // targets and leaves the others free, so that the mesh carries them along instead of holding
   // shut the gaps that the long-travelling vertices must pass through.
   std::vector<ConstraintMap> waypoints(const Eigen::MatrixX2d& P, Route route) const {
     std::vector<ConstraintMap> goals;
-    if (route == Route::farthest_first) {
+    if (route == Route::farthest_first && options.pull_groups > 1) {
       std::vector<std::pair<double, int>> by_distance;  // (-distance, vertex): farthest first, ties by id
       for (const auto& [v, target] : constraints) by_distance.emplace_back(-(P.row(v).transpose() - target).norm(), v);
       std::sort(by_distance.begin(), by_distance.end());
@@ -154,7 +155,7 @@ struct Pipeline {
         for (std::size_t j = 0; j < count; ++j) goal.emplace(by_distance[j].second, constraints.at(by_distance[j].second));
         previous = count;
       }
-    } else if (route == Route::turning) {
+    } else if (route == Route::turning && options.pull_path_steps > 1) {
       std::vector<Eigen::Vector2d> from, to;
       for (const auto& [v, target] : constraints) from.push_back(P.row(v).transpose()), to.push_back(target);
       const PullPath path(from, to);
@@ -252,8 +253,7 @@ struct Pipeline {
     UV = W.topRows(n);
     int fewest = flips;  // a failure returns the attempt that left the fewest flips
     for (const Route route : {Route::straight, Route::farthest_first, Route::turning}) {
-      if (route == Route::farthest_first && options.pull_groups <= 1) continue;
-      if (route == Route::turning && options.pull_path_steps <= 1) continue;
+      if (flips == 0 || control.expired()) break;  // before waypoints(): a Delaunay triangulation
       const std::vector<ConstraintMap> goals = waypoints(P_fitted, route);
       if (route != Route::straight && goals.empty()) continue;  // it would repeat the straight pulls
       for (const double strength : options.pull_strengths) {
