@@ -281,7 +281,9 @@ int cmd_reference(const std::string& in, const std::string& out) {
   Eigen::MatrixX2d UV;
   ip::InitOptions init;
   init.scaf_iterations = -1;  // to convergence, whatever the solver's default: the corpus stays put
-  const ip::StageStats stats = ip::initial_layout(mesh.V, mesh.F, UV, init, ip::SdOptions{});
+  ip::SdOptions sd;
+  sd.pcg_iterations = 0;  // exact Newton steps, as when the published corpus was drawn
+  const ip::StageStats stats = ip::initial_layout(mesh.V, mesh.F, UV, init, sd);
   ip::write_obj(out, mesh.V, mesh.F, UV);
   std::printf("reference_energy=%.17g scaf_iterations=%d\n", stats.energy_after, stats.iterations);
   return 0;

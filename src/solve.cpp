@@ -128,6 +128,16 @@ struct Pipeline {
     return flips;
   }
 
+  // SD options for P0 and the pulls. Which folds a case ends with is chaotic in the path to it,
+  // and the inexact Newton steps of SdOptions::pcg_iterations change that path: with them in the
+  // pulls, 7 of the 260 benchmark cases up to 5k vertices were lost and 1 gained; in the init
+  // alone, 4 lost. Step 7 starts from a certified layout and only lowers the energy, so it keeps them.
+  SdOptions exact_newton() const {
+    SdOptions sd = options.sd;
+    sd.pcg_iterations = 0;
+    return sd;
+  }
+
   // The routes of step 5', tried in this order while flips remain.
   enum class Route {
     straight,        // every constrained vertex straight to its target
@@ -180,7 +190,7 @@ struct Pipeline {
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int c = 0; c < 3; ++c) edge_sum += (P.row(F(f, c)) - P.row(F(f, (c + 1) % 3))).norm();
     const double mean_edge = edge_sum / (3.0 * static_cast<double>(F.rows()));
-    SdOptions pull = options.sd;
+    SdOptions pull = exact_newton();
     pull.max_iterations = options.max_pull_iterations;
     SdOptions leg = pull;
     leg.max_iterations = std::max(10, options.max_pull_iterations / (2 * static_cast<int>(goals.size() + 1)));
@@ -203,7 +213,7 @@ struct Pipeline {
     // 1. init: an injective layout without constraints.
     Eigen::MatrixX2d UV;
     control.report("init", 0);
-    StageStats init = initial_layout(V, F, UV, options.init, options.sd, control);
+    StageStats init = initial_layout(V, F, UV, options.init, exact_newton(), control);
     result.initial_energy = symmetric_dirichlet(V, F, UV);
     record(std::move(init));
 

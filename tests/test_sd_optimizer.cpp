@@ -335,6 +335,35 @@ TEST_CASE("fixed vertices stay bit-identical", "[sd_optimizer]") {
   CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
 }
 
+TEST_CASE("reusing the factor as a CG preconditioner reaches the exact-Newton energy", "[sd_optimizer]") {
+  // Four boundary vertices pinned: no rescaling, so the Newton iterations do all the work.
+  const MeshData mesh = read_mesh(data_path("bumpy_square.obj"));
+  const std::vector<int> loop = analyze_topology(mesh.F, static_cast<int>(mesh.V.rows())).boundary_loops.front();
+  const size_t q = loop.size() / 4;
+  const std::vector<int> fixed = {loop[0], loop[q], loop[2 * q], loop[3 * q]};
+  const Eigen::MatrixX2d start = tutte_embedding(mesh.V, mesh.F);
+  auto run = [&](int pcg_iterations, SdProfile& profile) {
+    Eigen::MatrixX2d UV = start;
+    SdOptions options;
+    options.pcg_iterations = pcg_iterations;
+    options.max_iterations = 400;  // both to convergence
+    options.profile = &profile;
+    const StageStats stats = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, fixed, options);
+    CHECK(non_increasing(stats.history, stats.energy_before));
+    CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
+    return stats;
+  };
+  SdProfile exact_profile, reused_profile;
+  const StageStats exact = run(0, exact_profile);
+  const StageStats reused = run(SdOptions{}.pcg_iterations, reused_profile);
+  INFO("exact: " << exact.iterations << " iterations, " << exact_profile.factorizations << " factorizations, E "
+                 << exact.energy_after << "; reused: " << reused.iterations << " iterations, "
+                 << reused_profile.factorizations << " factorizations, E " << reused.energy_after);
+  CHECK(exact_profile.factorizations >= exact.iterations);
+  CHECK(reused_profile.factorizations < reused.iterations / 2);
+  CHECK(reused.energy_after - 4.0 < 1.002 * (exact.energy_after - 4.0));  // measured: 1.0007
+}
+
 TEST_CASE("pull_to_targets drags free vertices toward their targets, injective throughout", "[sd_optimizer]") {
   const MeshData mesh = read_mesh(data_path("sphere_cap.off"));
   Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);

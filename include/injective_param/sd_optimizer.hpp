@@ -304,6 +304,7 @@ struct SdProfile {
   double solve = 0;        // sparse Cholesky (symbolic + numeric) and back-substitution
   double line_search = 0;  // flip-free step bound + backtracking
   int iterations = 0;
+  int factorizations = 0;  // the other directions came from preconditioned CG
 };
 
 struct SdOptions {
@@ -314,6 +315,9 @@ struct SdOptions {
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
+  int pcg_iterations = 20;                      // reuse the last factor as a CG preconditioner for up to
+                                                // this many steps before factoring again; 0 = factor each
+                                                // time (ours; solve() uses it in step 7 only, see solve.cpp)
   SdProfile* profile = nullptr;                 // optional per-phase timings
 };
 
@@ -467,11 +471,53 @@ struct DirectionSolver {
   detail::SparseCholesky cholesky;
   std::vector<int> vertex_order;  // of P's movable vertices, from the first union it saw
   double order_flops = 0;         // factorization cost when vertex_order was first used
+  int pcg_iterations = 0;         // SdOptions::pcg_iterations
+  Eigen::Index factored_rows = -1;
+  int factorizations = 0;
+  bool refactor_next = false;     // the last PCG solve needed more than half its budget
+
+  // Inexact Newton: CG on H d = -g preconditioned by the factor of an earlier iteration, to
+  // a relative residual of 0.1. Between SCAF iterations H changes little (same unknowns: the
+  // scaffold adds none), and a simplicial solve costs a few percent of a factorization.
+  // Every CG iterate from d = 0 is a descent direction for a positive definite H.
+  bool preconditioned_cg(const Eigen::SparseMatrix<double>& H, const Eigen::VectorXd& gradient,
+                         Eigen::VectorXd& direction) {
+    const auto A = H.selfadjointView<Eigen::Lower>();
+    direction = Eigen::VectorXd::Zero(gradient.size());
+    Eigen::VectorXd residual = -gradient;
+    Eigen::VectorXd z = cholesky.solve(residual);
+    Eigen::VectorXd search = z;
+    double rz = residual.dot(z);
+    const double goal = 0.1 * gradient.norm();
+    for (int k = 0; k < pcg_iterations; ++k) {
+      const Eigen::VectorXd Aq = A * search;
+      const double curvature = search.dot(Aq);
+      if (!(curvature > 0)) return false;
+      const double alpha = rz / curvature;
+      direction += alpha * search;
+      residual -= alpha * Aq;
+      if (residual.norm() <= goal) {
+        refactor_next = k > pcg_iterations / 2;
+        return true;
+      }
+      z = cholesky.solve(residual);
+      const double rz_next = residual.dot(z);
+      search = z + (rz_next / rz) * search;
+      rz = rz_next;
+    }
+    return false;
+  }
 
   // Newton direction -H⁻¹g; false if the factorization fails even with a small diagonal shift
   // (H is PSD and, with the box fixed, definite in exact arithmetic) or if it is not a descent.
   bool solve(const Problem& p, int num_mesh_vertices, const Eigen::SparseMatrix<double>& H,
              const Eigen::VectorXd& gradient, Eigen::VectorXd& direction) {
+    if (pcg_iterations > 0 && !refactor_next && cholesky.ok() && H.rows() == factored_rows &&
+        preconditioned_cg(H, gradient, direction) && direction.allFinite() && direction.dot(gradient) < 0.0)
+      return true;
+    refactor_next = false;
+    factored_rows = H.rows();
+    ++factorizations;
     if (vertex_order.empty()) vertex_order = movable_vertex_order(p, num_mesh_vertices);
     const std::vector<int> columns = unknown_order(p, vertex_order, num_mesh_vertices);
     const int analyses = cholesky.analyses();
@@ -596,6 +642,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   std::vector<Eigen::Triplet<double>> triplets;
   Eigen::VectorXd gradient, direction;
   sd_detail::DirectionSolver solver;
+  solver.pcg_iterations = options.pcg_iterations;
   SdMethod method = options.method == SdMethod::Hybrid ? SdMethod::Slim : options.method;
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
     if (control.expired()) {
@@ -639,6 +686,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     const sd_detail::Energy current = sd_detail::energy(problem, W);
     sd_detail::assemble(problem, W, method, H, gradient, triplets);
     auto t2 = Clock::now();
+    const int factorizations_before = solver.factorizations;
     const bool descent = problem.num_free > 0 && solver.solve(problem, n, H, gradient, direction);
     auto t3 = Clock::now();
 
@@ -668,6 +716,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
       options.profile->solve += sd_detail::seconds_between(t2, t3);
       options.profile->line_search += sd_detail::seconds_between(t3, t4);
       if (accepted) ++options.profile->iterations;
+      options.profile->factorizations += solver.factorizations - factorizations_before;
     }
     if (!accepted) break;  // converged to rounding, or no descent direction
 
