@@ -349,6 +349,7 @@ TEST_CASE("reusing the factor as a CG preconditioner reaches the exact-Newton en
     options.max_iterations = 400;  // both to convergence
     options.profile = &profile;
     const StageStats stats = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, fixed, options);
+    CHECK(stats.iterations < options.max_iterations);  // converged
     CHECK(non_increasing(stats.history, stats.energy_before));
     CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
     return stats;
@@ -359,9 +360,11 @@ TEST_CASE("reusing the factor as a CG preconditioner reaches the exact-Newton en
   INFO("exact: " << exact.iterations << " iterations, " << exact_profile.factorizations << " factorizations, E "
                  << exact.energy_after << "; reused: " << reused.iterations << " iterations, "
                  << reused_profile.factorizations << " factorizations, E " << reused.energy_after);
+  // Exact: one factorization per direction, the last perhaps rejected by the line search.
   CHECK(exact_profile.factorizations >= exact.iterations);
+  CHECK(exact_profile.factorizations <= exact.iterations + 1);
   CHECK(reused_profile.factorizations < reused.iterations / 2);
-  CHECK(reused.energy_after - 4.0 < 1.002 * (exact.energy_after - 4.0));  // measured: 1.0007
+  CHECK(reused.energy_after - 4.0 < 1.0005 * (exact.energy_after - 4.0));  // measured: 1.00004
 }
 
 TEST_CASE("pull_to_targets drags free vertices toward their targets, injective throughout", "[sd_optimizer]") {

@@ -48,7 +48,8 @@ struct Options {
   ScaffoldOptions scaffold;
   FlipRemovalOptions flips;
   RemeshOptions remesh;
-  SdOptions sd;
+  SdOptions sd;  // init, pulls and step 7; the init and the pulls ignore sd.pcg_iterations (exact
+                 // Newton steps: which folds a case keeps is chaotic in their path, see solve.cpp)
   int max_remesh_rounds = 10;  // remesh + flip-removal rounds before giving up (paper: 10)
   int remesh_stall_rounds = 3;  // ... or after this many rounds in a row without fewer flips (0 =
                                 // never): on 350 benchmark cases no such run preceded a success

@@ -301,10 +301,10 @@ enum class SdMethod {
 struct SdProfile {
   double scaffold = 0;     // build_scaffold + union + rest shapes
   double assembly = 0;     // gradient and Hessian
-  double solve = 0;        // sparse Cholesky (symbolic + numeric) and back-substitution
+  double solve = 0;        // sparse Cholesky (symbolic + numeric) and back-substitution, or CG
   double line_search = 0;  // flip-free step bound + backtracking
-  int iterations = 0;
-  int factorizations = 0;  // the other directions came from preconditioned CG
+  int iterations = 0;      // accepted steps
+  int factorizations = 0;  // numeric factorizations (directions not from CG, plus failed attempts)
 };
 
 struct SdOptions {
@@ -315,9 +315,9 @@ struct SdOptions {
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
-  int pcg_iterations = 20;                      // reuse the last factor as a CG preconditioner for up to
-                                                // this many steps before factoring again; 0 = factor each
-                                                // time (ours; solve() uses it in step 7 only, see solve.cpp)
+  int pcg_iterations = 20;                      // CG steps per direction, preconditioned by the last factor,
+                                                // before factoring anew; 0 = exact Newton (ours; solve()
+                                                // uses it in step 7 only, see Options::sd)
   SdProfile* profile = nullptr;                 // optional per-phase timings
 };
 
@@ -474,12 +474,16 @@ struct DirectionSolver {
   int pcg_iterations = 0;         // SdOptions::pcg_iterations
   Eigen::Index factored_rows = -1;
   int factorizations = 0;
-  bool refactor_next = false;     // the last PCG solve needed more than half its budget
+  bool refactor_next = false;     // factor at the next solve: CG needed over half its budget, the
+                                  // method changed, or a stop rule wants an exact step
+  bool last_from_cg = false;      // the last direction is inexact
 
   // Inexact Newton: CG on H d = -g preconditioned by the factor of an earlier iteration, to
-  // a relative residual of 0.1. Between SCAF iterations H changes little (same unknowns: the
-  // scaffold adds none), and a simplicial solve costs a few percent of a factorization.
-  // Every CG iterate from d = 0 is a descent direction for a positive definite H.
+  // a relative residual of 0.1 (Dembo, Eisenstat, Steihaug's forcing term). Between SCAF
+  // iterations H changes little, and a CG step (one simplicial solve) costs far less than a
+  // factorization: ~75 ms against ~1.5 s at 144k unknowns. Every CG iterate from d = 0 is a
+  // descent direction for a positive definite H; one that runs out of budget is dropped all the
+  // same, since a factor that slow to precondition is worth replacing now.
   bool preconditioned_cg(const Eigen::SparseMatrix<double>& H, const Eigen::VectorXd& gradient,
                          Eigen::VectorXd& direction) {
     const auto A = H.selfadjointView<Eigen::Lower>();
@@ -497,7 +501,7 @@ struct DirectionSolver {
       direction += alpha * search;
       residual -= alpha * Aq;
       if (residual.norm() <= goal) {
-        refactor_next = k > pcg_iterations / 2;
+        refactor_next = k + 1 > pcg_iterations / 2;
         return true;
       }
       z = cholesky.solve(residual);
@@ -510,11 +514,17 @@ struct DirectionSolver {
 
   // Newton direction -H⁻¹g; false if the factorization fails even with a small diagonal shift
   // (H is PSD and, with the box fixed, definite in exact arithmetic) or if it is not a descent.
+  // With pcg_iterations > 0, CG on the old factor first when the unknowns are the factored ones:
+  // P's movable vertices only, as with an unrefined scaffold (a refined one brings new vertices
+  // every iteration, whose count alone says nothing).
   bool solve(const Problem& p, int num_mesh_vertices, const Eigen::SparseMatrix<double>& H,
              const Eigen::VectorXd& gradient, Eigen::VectorXd& direction) {
-    if (pcg_iterations > 0 && !refactor_next && cholesky.ok() && H.rows() == factored_rows &&
-        preconditioned_cg(H, gradient, direction) && direction.allFinite() && direction.dot(gradient) < 0.0)
-      return true;
+    const bool mesh_unknowns_only = std::none_of(p.dof.begin() + std::min<std::ptrdiff_t>(num_mesh_vertices, p.dof.size()),
+                                                 p.dof.end(), [](int d) { return d >= 0; });
+    last_from_cg = pcg_iterations > 0 && !refactor_next && cholesky.ok() && mesh_unknowns_only &&
+                   H.rows() == factored_rows && preconditioned_cg(H, gradient, direction) &&
+                   direction.allFinite() && direction.dot(gradient) < 0.0;
+    if (last_from_cg) return true;
     refactor_next = false;
     factored_rows = H.rows();
     ++factorizations;
@@ -718,6 +728,12 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
       if (accepted) ++options.profile->iterations;
       options.profile->factorizations += solver.factorizations - factorizations_before;
     }
+    // A stop on an inexact step says as much about the stale factor as about convergence: the
+    // same iteration again with an exact step decides.
+    if (!accepted && solver.last_from_cg) {
+      solver.refactor_next = true;
+      continue;
+    }
     if (!accepted) break;  // converged to rounding, or no descent direction
 
     UV = W_next.topRows(n);
@@ -727,8 +743,14 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     control.report("sd_optimizer", static_cast<double>(iteration + 1) / options.max_iterations);
     const double decrease = (current.total - next.total) / current.total;
     const bool still_slim = options.method == SdMethod::Hybrid && method == SdMethod::Slim;
-    if (still_slim && decrease < options.hybrid_switch) method = SdMethod::ProjectedNewton;
-    if (decrease < options.relative_tolerance && !still_slim && !pull) break;  // Hybrid: Newton gets its turn
+    if (still_slim && decrease < options.hybrid_switch) {
+      method = SdMethod::ProjectedNewton;
+      solver.refactor_next = true;  // a factor of SLIM's proxy preconditions the Hessian poorly
+    }
+    if (decrease < options.relative_tolerance && !still_slim && !pull) {  // Hybrid: Newton gets its turn
+      if (!solver.last_from_cg) break;
+      solver.refactor_next = true;
+    }
   }
   return finish();
 }
