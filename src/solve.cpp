@@ -130,8 +130,9 @@ struct Pipeline {
 
   // SD options for P0 and the pulls. Which folds a case ends with is chaotic in the path to it,
   // and the inexact Newton steps of SdOptions::pcg_iterations change that path: with them in the
-  // pulls, 7 of the 260 benchmark cases up to 5k vertices were lost and 1 gained; in the init
-  // alone, 4 lost. Step 7 starts from a certified layout and only lowers the energy, so it keeps them.
+  // pulls too, 5 of the 260 benchmark cases up to 5k vertices were lost and none gained (for a
+  // third less pull time); in the init alone, 4 lost. Step 7 starts from a certified layout and
+  // only lowers the energy, so it keeps them.
   SdOptions exact_newton() const {
     SdOptions sd = options.sd;
     sd.pcg_iterations = 0;
