@@ -184,8 +184,8 @@ struct Pipeline {
   // targets (pull_to_targets) drags them there through injective layouts only, by way of the
   // waypoints `goals`, each held loosely (a twentieth of an edge); the remaining distance is then
   // closed exactly and the few flips that makes are removed as in steps 5–6.
-  int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, double strength,
-                     const std::vector<ConstraintMap>& goals, Eigen::MatrixX2d& W, Scaffold& S,
+  int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, SdMethod method,
+                     double strength, const std::vector<ConstraintMap>& goals, Eigen::MatrixX2d& W, Scaffold& S,
                      Eigen::MatrixXi& union_F, RestShape& rest) {
     double edge_sum = 0;
     for (Eigen::Index f = 0; f < F.rows(); ++f)
@@ -193,6 +193,7 @@ struct Pipeline {
     const double mean_edge = edge_sum / (3.0 * static_cast<double>(F.rows()));
     SdOptions pull = exact_newton();
     pull.max_iterations = options.max_pull_iterations;
+    pull.method = method;
     SdOptions leg = pull;
     leg.max_iterations = std::max(10, options.max_pull_iterations / (2 * static_cast<int>(goals.size() + 1)));
     for (const ConstraintMap& goal : goals) {
@@ -260,19 +261,21 @@ struct Pipeline {
 
     // 5'. When the jump leaves folds that projection cannot undo (typically a constrained vertex
     // dragged many rings away from its neighbours), pull the vertices there through injective
-    // layouts instead, from the fitted P0, harder each time while flips remain.
+    // layouts instead, from the fitted P0, harder each time while flips remain, by every route
+    // with each step rule of Options::pull_methods in turn.
     UV = W.topRows(n);
     int fewest = flips;  // a failure returns the attempt that left the fewest flips
-    for (const Route route : {Route::straight, Route::farthest_first, Route::turning}) {
-      if (flips == 0 || control.expired()) break;  // before waypoints(): a Delaunay triangulation
-      const std::vector<ConstraintMap> goals = waypoints(P_fitted, route);
-      if (route != Route::straight && goals.empty()) continue;  // it would repeat the straight pulls
-      for (const double strength : options.pull_strengths) {
-        if (flips == 0 || control.expired()) break;
-        flips = pull_then_snap(P_fitted, targets, strength, goals, W, S, union_F, rest);
-        if (flips < fewest) fewest = flips, UV = W.topRows(n);
+    for (const SdMethod method : options.pull_methods)
+      for (const Route route : {Route::straight, Route::farthest_first, Route::turning}) {
+        if (flips == 0 || control.expired()) break;  // before waypoints(): a Delaunay triangulation
+        const std::vector<ConstraintMap> goals = waypoints(P_fitted, route);
+        if (route != Route::straight && goals.empty()) continue;  // it would repeat the straight pulls
+        for (const double strength : options.pull_strengths) {
+          if (flips == 0 || control.expired()) break;
+          flips = pull_then_snap(P_fitted, targets, method, strength, goals, W, S, union_F, rest);
+          if (flips < fewest) fewest = flips, UV = W.topRows(n);
+        }
       }
-    }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
       return finish(UV, why + ": " + describe_flips(fewest, F, UV), start);

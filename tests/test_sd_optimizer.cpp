@@ -367,33 +367,65 @@ TEST_CASE("reusing the factor as a CG preconditioner reaches the exact-Newton en
   CHECK(reused.energy_after - 4.0 < 1.0005 * (exact.energy_after - 4.0));  // measured: 1.00004
 }
 
-TEST_CASE("pull_to_targets drags free vertices toward their targets, injective throughout", "[sd_optimizer]") {
-  const MeshData mesh = read_mesh(data_path("sphere_cap.off"));
-  Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);
-  minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {});
-  const double diagonal = (UV.colwise().maxCoeff() - UV.colwise().minCoeff()).norm();
-  // Three interior vertices sent a fifth of the layout away, in different directions.
-  const Topology topology = analyze_topology(mesh.F, static_cast<int>(mesh.V.rows()));
-  std::vector<bool> on_loop(mesh.V.rows(), false);
-  for (int v : topology.boundary_loops.front()) on_loop[v] = true;
+namespace {
+// sphere_cap at its SD optimum, with three interior vertices sent a fifth of the layout away in
+// different directions.
+struct PullCase {
+  MeshData mesh = read_mesh(data_path("sphere_cap.off"));
+  Eigen::MatrixX2d UV;
   ConstraintMap targets;
-  const double angles[] = {0.3, 2.4, 4.4};
-  for (int k = 0, v = 7; k < 3; v += static_cast<int>(mesh.V.rows()) / 4) {
-    if (on_loop[v]) continue;
-    targets[v] = UV.row(v).transpose() + 0.2 * diagonal * Eigen::Vector2d(std::cos(angles[k]), std::sin(angles[k]));
-    ++k;
+  double diagonal = 0;
+  PullCase() {
+    UV = tutte_embedding(mesh.V, mesh.F);
+    minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {});
+    diagonal = (UV.colwise().maxCoeff() - UV.colwise().minCoeff()).norm();
+    const Topology topology = analyze_topology(mesh.F, static_cast<int>(mesh.V.rows()));
+    std::vector<bool> on_loop(mesh.V.rows(), false);
+    for (int v : topology.boundary_loops.front()) on_loop[v] = true;
+    const double angles[] = {0.3, 2.4, 4.4};
+    for (int k = 0, v = 7; k < 3; v += static_cast<int>(mesh.V.rows()) / 4) {
+      if (on_loop[v]) continue;
+      targets[v] = UV.row(v).transpose() + 0.2 * diagonal * Eigen::Vector2d(std::cos(angles[k]), std::sin(angles[k]));
+      ++k;
+    }
   }
-  auto distance = [&](const Eigen::MatrixX2d& X) {
+  double distance(const Eigen::MatrixX2d& X) const {
     double sum = 0;
     for (const auto& [v, t] : targets) sum += (X.row(v).transpose() - t).squaredNorm();
     return sum;
-  };
-  const double before = distance(UV);
-  const StageStats stats = pull_to_targets(mesh.V, mesh.F, UV, targets, 1.0, 1e-6 * diagonal);
+  }
+};
+}  // namespace
+
+TEST_CASE("pull_to_targets drags free vertices toward their targets, injective throughout", "[sd_optimizer]") {
+  PullCase c;
+  const double before = c.distance(c.UV);
+  const StageStats stats = pull_to_targets(c.mesh.V, c.mesh.F, c.UV, c.targets, 1.0, 1e-6 * c.diagonal);
   CHECK(stats.stage == "pull");
   CHECK(stats.iterations > 0);
-  CHECK(distance(UV) < 0.01 * before);
-  CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
+  CHECK(c.distance(c.UV) < 0.01 * before);
+  CHECK(verify(c.mesh.V, c.mesh.F, c.UV, {}).injective);
+}
+
+// Why solve() pulls with Newton steps first: a pull re-weights its objective every iteration, so
+// Hybrid's SLIM steps keep lowering it by more than hybrid_switch and Newton's turn comes late.
+TEST_CASE("pull_to_targets with projected Newton steps arrives in fewer iterations than Hybrid", "[sd_optimizer]") {
+  PullCase newton_case, hybrid_case;
+  const double tolerance = 1e-3 * newton_case.diagonal;
+  SdOptions newton, hybrid;
+  newton.method = SdMethod::ProjectedNewton;
+  hybrid.method = SdMethod::Hybrid;
+  newton.max_iterations = hybrid.max_iterations = 1000;
+  const StageStats by_newton = pull_to_targets(newton_case.mesh.V, newton_case.mesh.F, newton_case.UV,
+                                               newton_case.targets, 1.0, tolerance, newton);
+  const StageStats by_hybrid = pull_to_targets(hybrid_case.mesh.V, hybrid_case.mesh.F, hybrid_case.UV,
+                                               hybrid_case.targets, 1.0, tolerance, hybrid);
+  INFO("Newton " << by_newton.iterations << " iterations, Hybrid " << by_hybrid.iterations);
+  for (const PullCase* c : {&newton_case, &hybrid_case}) {
+    for (const auto& [v, t] : c->targets) CHECK((c->UV.row(v).transpose() - t).norm() <= tolerance);
+    CHECK(verify(c->mesh.V, c->mesh.F, c->UV, {}).injective);
+  }
+  CHECK(by_newton.iterations < by_hybrid.iterations);
 }
 
 TEST_CASE("SCAF is deterministic", "[sd_optimizer]") {

@@ -103,7 +103,7 @@ TEST_CASE("solve: constrained vertices dragged many rings away take the pull fal
   require_certified(e, constraints, untangled);
 }
 
-TEST_CASE("solve: an impossible link is tried with every pull strength and the best attempt returned", "[solve]") {
+TEST_CASE("solve: an impossible link is tried with every pull strength and step rule, and the best attempt returned", "[solve]") {
   // The saddle's centre vertex stays free while its neighbours are constrained to their Tutte
   // positions mirrored: a clockwise link, inside which no point makes the fan counter-clockwise.
   const Example e = load("saddle.obj");
@@ -121,16 +121,28 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and the b
   // One "pull" stage per attempt: no farthest-first groups, no turning legs.
   options.pull_groups = 1;
   options.pull_path_steps = 1;
+  // Flips left by each attempt: the jump, then one pull per strength with projected Newton steps
+  // and one with Hybrid's (the default pull_methods), each followed by flip removal.
+  auto left_by_attempt_of = [](const Result& r) {
+    std::vector<int> left{-1};
+    for (const StageStats& s : r.stages) {
+      if (s.stage == "pull") left.push_back(-1);
+      if (s.stage == "flip_removal") left.back() = s.flips_after;
+    }
+    return left;
+  };
+  Options newton_only = options;
+  newton_only.pull_methods = {SdMethod::ProjectedNewton};
+  CHECK(left_by_attempt_of(solve(e.data.V, e.data.F, mirrored, newton_only)).size() == 3);
+  Options no_pulls = options;
+  no_pulls.pull_methods = {};
+  CHECK(left_by_attempt_of(solve(e.data.V, e.data.F, mirrored, no_pulls)).size() == 1);
+
   const Result result = solve(e.data.V, e.data.F, mirrored, options);
   INFO(result.message);
   REQUIRE_FALSE(result.success);
-  // Flips left by each attempt: the jump, then one pull per strength, each followed by flip removal.
-  std::vector<int> left_by_attempt{-1};
-  for (const StageStats& s : result.stages) {
-    if (s.stage == "pull") left_by_attempt.push_back(-1);
-    if (s.stage == "flip_removal") left_by_attempt.back() = s.flips_after;
-  }
-  REQUIRE(left_by_attempt.size() == 3);
+  const std::vector<int> left_by_attempt = left_by_attempt_of(result);
+  REQUIRE(left_by_attempt.size() == 5);
   for (int left : left_by_attempt) CHECK(left > 0);
   const int fewest = *std::min_element(left_by_attempt.begin(), left_by_attempt.end());
   CHECK_THAT(result.message, Catch::Contains(": " + std::to_string(fewest) + " triangle(s) of P"));
@@ -144,8 +156,9 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and the b
 
 TEST_CASE("solve: constrained vertices trading places are pulled farthest first", "[solve]") {
   // Seven vertices of bumpy_square.obj trade places: each target is the position of another one
-  // in a reference layout (the benchmark's `fold` regime, seed 1). The jump, the straight pulls and
-  // the turning paths all leave folds; pulling the farthest travellers first certifies it.
+  // in a reference layout (the benchmark's `fold` regime, seed 1). With Hybrid's steps the jump,
+  // the straight pulls and the turning paths all leave folds; pulling the farthest travellers
+  // first certifies it. (Newton's straight pulls certify it at once.)
   const Example e = load("bumpy_square.obj");
   const ConstraintMap swapped{{788, {-0.17832215201515145, 0.45640200524136393}},
                               {840, {-0.38592923114435934, -0.24715049924247653}},
@@ -154,13 +167,15 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
                               {1744, {-1.2424927765845937, -0.11620016143882403}},
                               {1837, {-1.3967650188885852, -0.14637873515049149}},
                               {1974, {0.12666589917991472, 0.22840011110437844}}};
-  Options without;
+  Options hybrid;
+  hybrid.pull_methods = {SdMethod::Hybrid};
+  Options without = hybrid;
   without.pull_groups = 1;
   const Result other_routes = solve(e.data.V, e.data.F, swapped, without);
   INFO(other_routes.message);
   CHECK_FALSE(other_routes.success);
 
-  const Result result = solve(e.data.V, e.data.F, swapped);
+  const Result result = solve(e.data.V, e.data.F, swapped, hybrid);
   require_certified(e, swapped, result);
   CHECK(result.flips_after_move > 0);
   // The straight pulls, one per strength, then farthest first: two groups and all, per strength.

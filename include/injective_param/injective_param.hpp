@@ -12,7 +12,8 @@
 // go back to 5 while flips remain, 7 sd_optimizer. If flips still remain after 6 (a constrained
 // vertex dragged many rings away), 5' restarts from the fitted P0 and pulls the constrained
 // vertices to their targets through injective layouts (pull_to_targets), then runs 5–6 again
-// from there: harder each time, then farthest first, then along turning paths (pull_path.hpp).
+// from there: harder each time, then farthest first, then along turning paths (pull_path.hpp),
+// each of these with the step rules of Options::pull_methods in turn.
 // Result::success is true only when verify() certifies the final layout: globally injective
 // (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
@@ -49,7 +50,8 @@ struct Options {
   FlipRemovalOptions flips;
   RemeshOptions remesh;
   SdOptions sd;  // init, pulls and step 7; the init and the pulls ignore sd.pcg_iterations (exact
-                 // Newton steps: which folds a case keeps is chaotic in their path, see solve.cpp)
+                 // Newton steps: which folds a case keeps is chaotic in their path, see solve.cpp);
+                 // the pulls take their step rule from pull_methods
   int max_remesh_rounds = 10;  // remesh + flip-removal rounds before giving up (paper: 10)
   int remesh_stall_rounds = 3;  // ... or after this many rounds in a row without fewer flips (0 =
                                 // never): on 350 benchmark cases no such run preceded a success
@@ -70,6 +72,14 @@ struct Options {
                             // many legs (pull_path.hpp), turning close swapped pairs around each
                             // other; <= 1 = none. Of those 30 failures, alone 4, after farthest
                             // first 3 more (10 together); of the 35 up to 5.1k vertices, alone 5
+  std::vector<SdMethod> pull_methods = {SdMethod::ProjectedNewton, SdMethod::Hybrid};  // all the
+                            // pulls above with each step rule in turn; empty = no pulls. A pull
+                            // re-weights its objective every iteration, so Hybrid's SLIM steps
+                            // keep lowering it by more than hybrid_switch and Newton's turn comes
+                            // late: Newton alone takes a third of the iterations (scaling L2 34
+                            // against 85, L3 34 against 91). Which folds a case keeps is chaotic
+                            // in the path: of the 260 benchmark cases up to 5k vertices, Newton
+                            // alone lost 6 that Hybrid certifies and gained 1; both, 1 gained
   double time_limit_s = 0;     // wall-clock budget for the whole solve; 0 = none
   std::function<void(const Progress&)> progress;  // called from the solving thread
 };
