@@ -59,7 +59,14 @@ struct Pipeline {
   Result finish(const Eigen::MatrixX2d& UV, std::string message,
                 StageControl::Clock::time_point start) {
     result.uv = UV;
-    result.certificate = verify(V, F, UV, constraints);
+    // A vertex of no face is outside the problem, yet the similarity of step 2 moved it with
+    // the rest: put it at (0, 0), as validation's warning tells the user.
+    std::vector<bool> referenced(V.rows(), false);
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) referenced[F(f, c)] = true;
+    for (Eigen::Index v = 0; v < V.rows(); ++v)
+      if (!referenced[v]) result.uv.row(v).setZero();
+    result.certificate = verify(V, F, result.uv, constraints);
     result.energy = result.certificate.sd_energy;
     result.success = result.certificate.success();
     if (!result.success && message.empty()) message = "the layout is not certified: " + result.certificate.summary();

@@ -213,6 +213,21 @@ TEST_CASE("solve: no constraint, one constraint", "[solve]") {
   CHECK(moved.energy == Approx(free.energy).epsilon(1e-3));
 }
 
+TEST_CASE("solve: a vertex of no face ends at (0, 0), as the warning says", "[solve]") {
+  Example e = load("wavy_disk.ply");
+  const auto isolated = static_cast<int>(e.data.V.rows());
+  e.data.V.conservativeResize(isolated + 1, 3);
+  e.data.V.row(isolated) << 5, 5, 5;
+  // Two constraints that rotate and scale the layout, so step 2 would move (0, 0) elsewhere.
+  const int a = nearest(e.tutte, 0.3, 0.0), b = nearest(e.tutte, -0.3, 0.0);
+  const ConstraintMap constraints{{a, {4, 7}}, {b, {4, 3}}};
+  const Result result = solve(e.data.V, e.data.F, constraints);
+  REQUIRE(result.uv.rows() == isolated + 1);
+  CHECK(result.uv(isolated, 0) == 0);
+  CHECK(result.uv(isolated, 1) == 0);
+  require_certified(e, constraints, result);
+}
+
 TEST_CASE("solve: the three entry points agree and runs are deterministic", "[solve]") {
   const Example e = load("saddle.obj");
   const ConstraintMap constraints{{0, {0, 0}}, {36, {1, 0}}, {1368, {1, 1}}, {684, {0.8, 0.2}}};
