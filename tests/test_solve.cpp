@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <limits>
 
 using namespace injective_param;
 
@@ -149,6 +150,25 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
   const Certificate c = verify(e.data.V, e.data.F, result.uv, mirrored);
   CHECK(c.flipped + c.degenerate <= fewest);
   CHECK(c.constraints_satisfied);
+
+  // Each attempt stops remeshing at the first round that leaves no fewer flips
+  // (remesh_stall_rounds = 1): only its last flip-removal round may fail to improve.
+  auto rounds_after_a_stall = [](const Result& r) {
+    int count = 0, fewest = std::numeric_limits<int>::max();
+    bool stalled = false;
+    for (const StageStats& s : r.stages) {
+      if (s.stage == "pull") fewest = std::numeric_limits<int>::max(), stalled = false;
+      if (s.stage != "flip_removal") continue;
+      if (stalled) ++count;
+      stalled = s.flips_after >= fewest;
+      fewest = std::min(fewest, s.flips_after);
+    }
+    return count;
+  };
+  CHECK(rounds_after_a_stall(result) == 0);
+  Options patient = options;
+  patient.remesh_stall_rounds = 3;
+  CHECK(rounds_after_a_stall(solve(e.data.V, e.data.F, mirrored, patient)) > 0);
 
   options.pull_strengths = {1, -2};
   CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options), Catch::Contains("pull_strengths"));

@@ -53,8 +53,9 @@ struct Options {
                  // Newton steps: which folds a case keeps is chaotic in their path, see solve.cpp);
                  // the pulls take their step rule from pull_methods
   int max_remesh_rounds = 10;  // remesh + flip-removal rounds before giving up (paper: 10)
-  int remesh_stall_rounds = 3;  // ... or after this many rounds in a row without fewer flips (0 =
-                                // never): on 350 benchmark cases no such run preceded a success
+  int remesh_stall_rounds = 1;  // ... or after this many rounds in a row without fewer flips (0 =
+                                // never): in a full benchmark run (317 certified of 350) no round
+                                // after one without fewer flips ever led to a success
   int max_pull_iterations = 1000;  // when the jump to the targets fails: SCAF iterations pulling
                                    // the constrained vertices there through injective layouts
                                    // (a pull also stops when it stalls)
