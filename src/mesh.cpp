@@ -15,6 +15,10 @@
 namespace injective_param {
 namespace {
 
+// The range in which squared lengths, areas and the energy's |J|² stay finite and normal.
+constexpr double kLargestCoordinate = 1e100;
+constexpr double kSmallestExtent = 1e-100;
+
 struct UnionFind {
   std::vector<int> parent;
   explicit UnionFind(int n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
@@ -223,23 +227,37 @@ std::string Topology::why_not_disk() const {
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   check_shapes(&V, F, static_cast<int>(V.rows()));
   for (Eigen::Index i = 0; i < V.rows(); ++i)
-    if (!V.row(i).allFinite()) {
+    if (!V.row(i).allFinite() || V.row(i).cwiseAbs().maxCoeff() > kLargestCoordinate) {
       std::ostringstream s;
-      s << "vertex " << i << " has a non-finite coordinate (" << V(i, 0) << ", " << V(i, 1) << ", " << V(i, 2) << ")";
+      s.precision(17);
+      s << "vertex " << i << " has a " << (V.row(i).allFinite() ? "coordinate beyond the supported range (|x| <= 1e100)" : "non-finite coordinate")
+        << " (" << V(i, 0) << ", " << V(i, 1) << ", " << V(i, 2) << ")";
       throw InputError(s.str());
     }
   const Topology t = analyze_topology(F, static_cast<int>(V.rows()));
   if (!t.is_disk()) throw InputError(t.why_not_disk());
 
+  // Squared lengths and areas of a mesh smaller than this underflow: no rest shape to measure.
+  const double extent = (V.colwise().maxCoeff() - V.colwise().minCoeff()).cwiseAbs().maxCoeff();
+  if (!(extent >= kSmallestExtent)) {
+    std::ostringstream s;
+    s << "the mesh's extent " << extent << " is below the supported range (>= 1e-100): scale it up";
+    throw InputError(s.str());
+  }
+
   // Zero area in 3D has no rest shape to measure distortion against. Relative to the longest
-  // edge so that a sliver rounded to a line is caught too.
+  // edge so that a sliver rounded to a line is caught too, on edges scaled to about 1 so that
+  // neither the squares nor the cross product under- or overflow.
   int zero_area = 0;
   Eigen::Index first_zero = -1;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
-    const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-    const double twice_area = (b - a).cross(c - a).norm();
-    if (!(twice_area > 1e-14 * longest2)) {
+    const double scale = std::max({(b - a).cwiseAbs().maxCoeff(), (c - b).cwiseAbs().maxCoeff(),
+                                   (a - c).cwiseAbs().maxCoeff()});
+    const Eigen::Vector3d ab = (b - a) / scale, bc = (c - b) / scale, ca = (a - c) / scale;
+    const double longest2 = std::max({ab.squaredNorm(), bc.squaredNorm(), ca.squaredNorm()});
+    const double twice_area = ab.cross(-ca).norm();
+    if (!(scale > 0) || !(twice_area > 1e-14 * longest2)) {
       if (zero_area++ == 0) first_zero = f;
     }
   }
@@ -267,7 +285,21 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
                        std::to_string(num_vertices) + " vertices)");
     if (!target.allFinite())
       throw InputError("constraint target of vertex " + std::to_string(v) + " is not finite");
+    if (target.cwiseAbs().maxCoeff() > kLargestCoordinate) {
+      std::ostringstream s;
+      s.precision(17);
+      s << "constraint target of vertex " << v << " (" << target.x() << ", " << target.y()
+        << ") is beyond the supported range (|u|, |v| <= 1e100)";
+      throw InputError(s.str());
+    }
   }
+  std::vector<bool> referenced(num_vertices, false);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (F(f, c) >= 0 && F(f, c) < num_vertices) referenced[F(f, c)] = true;
+  for (const auto& [v, target] : constraints)
+    if (!referenced[v])
+      throw InputError("vertex " + std::to_string(v) + " is constrained but belongs to no face: it is not part of the mesh to lay out");
   std::vector<std::pair<std::array<double, 2>, int>> by_target;
   for (const auto& [v, target] : constraints) by_target.push_back({{target.x(), target.y()}, v});
   std::sort(by_target.begin(), by_target.end());
