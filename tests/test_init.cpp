@@ -62,6 +62,21 @@ TEST_CASE("Tutte embedding spaces the boundary by arc length", "[init]") {
   }
 }
 
+TEST_CASE("Tutte mean-value weights stay finite at a corner of nearly 180 degrees", "[init]") {
+  // Vertex 2 sits 1e-10 above edge (0, 1): its angle in face (0, 1, 2) is pi - 4e-10, where
+  // |a||b| + a.b rounds to 0. The mesh passes validation (the face's area is not zero).
+  Eigen::MatrixXd V(4, 3);
+  V << 0, 0, 0, 1, 0, 0, 0.5, 1e-10, 0, 0.5, 1, 0;
+  Eigen::MatrixXi F(3, 3);
+  F << 0, 1, 2, 0, 2, 3, 2, 1, 3;
+  REQUIRE(validate_disk_mesh(V, F).empty());
+  const Eigen::MatrixX2d UV = tutte_embedding(V, F);
+  REQUIRE(UV.allFinite());
+  const Certificate certificate = verify(V, F, UV, {});
+  INFO(certificate.summary());
+  CHECK(certificate.injective);
+}
+
 TEST_CASE("Tutte embedding of a non-disk is an input error", "[init]") {
   Eigen::MatrixXd V(4, 3);
   V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1;

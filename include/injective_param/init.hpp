@@ -94,8 +94,11 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
       const Eigen::Vector3d eij = (V.row(j) - V.row(i)).transpose();
       const Eigen::Vector3d eik = (V.row(k) - V.row(i)).transpose();
       const double lij = eij.norm(), lik = eik.norm();
-      // tan(theta/2) = |a x b| / (|a||b| + a.b), stable for every angle in (0, pi).
-      const double tan_half = eij.cross(eik).norm() / (lij * lik + eij.dot(eik));
+      // tan(theta/2) = |a x b| / (|a||b| + a.b) = (|a||b| - a.b) / |a x b|. The first form
+      // cancels as theta -> pi (to 0/0 for a sliver whose corner is a straight angle in
+      // rounding); past 1 + cos theta = 1e-5, where it still keeps 11 digits, the second.
+      const double cross = eij.cross(eik).norm(), dot = eij.dot(eik), lengths = lij * lik;
+      const double tan_half = lengths + dot >= 1e-5 * lengths ? cross / (lengths + dot) : (lengths - dot) / cross;
       add_weight(i, j, tan_half / lij);
       add_weight(i, k, tan_half / lik);
     }
