@@ -242,6 +242,18 @@ TEST_CASE("scaffold box is box_scale times the bounding box, with the requested 
   check_scaffold(P, {}, options, corners);
 }
 
+TEST_CASE("scaffold refinement stays bounded for a target far from a small layout", "[scaffold]") {
+  // rho·l² alone would ask for ~10^9 points here (box side 3·10^5, l ≈ 0.75).
+  const Layout P = star_layout(5);
+  const std::vector<Eigen::Vector2d> contain{{1e5, 1e5}};
+  const Scaffold S = build_scaffold(P.UV, P.loop, contain, ScaffoldOptions{});
+  CHECK(S.points.rows() > 5000);  // still refined
+  CHECK(S.points.rows() < 100000);
+  const Certificate certificate = verify(union_faces(P.F, S), union_positions(P.UV, S));
+  INFO(certificate.summary());
+  CHECK(certificate.injective);
+}
+
 TEST_CASE("scaffold box of a sliver layout still has room on every side", "[scaffold]") {
   Layout P;
   P.UV.resize(3, 2);

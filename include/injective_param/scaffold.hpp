@@ -12,8 +12,10 @@
 //       longer one, scaled by opts.box_scale about its centre; opts.samples_per_side points per
 //       side. Constrained Delaunay triangulation (CGAL, exact predicates) of the box with the
 //       boundary loop as constrained edges, refined to triangle area <= rho·l² (l = mean
-//       boundary edge length in UV) by interior points only (circumcentres, or centroids near
-//       the constraints; a needle too thin for its centroid to round inside it is left as is):
+//       boundary edge length in UV; but at least region area / max(4n, 20 000), which only
+//       targets very far from a small mesh reach) by interior points only (circumcentres, or
+//       centroids near the constraints; a needle too thin for its centroid to round inside it
+//       is left as is):
 //       NO Steiner point on the inner boundary, whose vertices and edges stay exactly P's
 //       boundary (checked after refinement; std::logic_error if not, which would be a bug).
 //       Cost: rho = inf (SCAF's per-iteration scaffold) ~2 ms for a 1k-vertex boundary, ~15 ms
