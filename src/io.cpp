@@ -375,7 +375,7 @@ class ObjReader {
       fail(where, std::string(element) + " index 0 in corner " + in_quotes(corner) +
                       " is invalid (OBJ indices start at 1)");
     if (index > 0) return index;
-    if (-index > defined)
+    if (index < -defined)  // not -index > defined: -LLONG_MIN overflows
       fail(where, "relative " + std::string(element) + " index " + std::to_string(index) + " in corner " +
                       in_quotes(corner) + " refers before the first " + element + " (" + std::to_string(defined) +
                       " defined so far)");
@@ -541,6 +541,11 @@ class OffReader {
       builder.add_polygon(corners);
     }
     MeshData data = builder.finish(path_);
+    if (long_vertex_lines_ > 0)
+      data.warnings.push_back(path_ + ": " + std::to_string(long_vertex_lines_) +
+                              " vertex line(s) with more than 3 values, though the header 'OFF' declares no colour, "
+                              "normal or texture coordinate; only the first 3 are read (first: line " +
+                              std::to_string(first_long_vertex_line_) + ")");
     if (next_content_line(lines))
       data.warnings.push_back(at_line(path_, lines.line_number()).str() + ": content after the last face ignored");
     return data;
@@ -569,6 +574,7 @@ class OffReader {
     size_t first = 0;
     if (is_off_keyword(tokens_[0])) {
       first = 1;
+      plain_vertices_ = tokens_[0] == "OFF";
     } else if (tokens_[0].find("OFF") != std::string_view::npos) {
       fail(where, "unsupported OFF variant " + in_quotes(tokens_[0]) + " (supported: 3D ASCII [ST][C][N]OFF)");
     }
@@ -596,6 +602,7 @@ class OffReader {
                            require_double(tokens_[1], where, "y coordinate"),
                            require_double(tokens_[2], where, "z coordinate")};
     builder.add_vertex(xyz, where);
+    if (plain_vertices_ && tokens_.size() > 3 && long_vertex_lines_++ == 0) first_long_vertex_line_ = where.line;
   }
 
   // `k i0 ... i(k-1)`, optionally followed by a colour.
@@ -618,6 +625,8 @@ class OffReader {
   const std::string& path_;
   int num_vertices_ = 0;
   int num_faces_ = 0;
+  bool plain_vertices_ = false;  // header 'OFF': vertex lines hold x y z only
+  int long_vertex_lines_ = 0, first_long_vertex_line_ = 0;
   std::vector<std::string_view> tokens_;
 };
 
@@ -773,6 +782,8 @@ class PlyReader {
     size_t offset = lines.offset();
     for (size_t e = 0; e < elements_.size(); ++e) {
       const PlyElement& element = elements_[e];
+      // Binary instances without properties take no bytes: nothing to read, however many.
+      if (format_ != PlyFormat::Ascii && element.properties.empty()) continue;
       for (int i = 0; i < element.count; ++i) {
         if (format_ == PlyFormat::Ascii) {
           if (!next_content_line(lines))
@@ -1078,30 +1089,6 @@ std::string temporary_name_next_to(const std::string& path) {
   return path + suffix;
 }
 
-// Writes next to the target and renames over it: a failure midway leaves no partial file,
-// and a reader never sees one.
-void write_atomically(const std::string& path, const std::string& content) {
-  const std::string cannot_write = "cannot write '" + path + "'";
-  const std::string temporary = temporary_name_next_to(path);
-  std::FILE* file = std::fopen(temporary.c_str(), "wb");
-  if (!file) fail(cannot_write, std::strerror(errno));
-  const bool written = std::fwrite(content.data(), 1, content.size(), file) == content.size();
-  int saved_errno = errno;
-  const bool closed = std::fclose(file) == 0;  // a full disk may show only here
-  if (written && !closed) saved_errno = errno;
-  std::error_code ignored;
-  if (!written || !closed) {
-    std::filesystem::remove(temporary, ignored);
-    fail(cannot_write, std::strerror(saved_errno));
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) {
-    std::filesystem::remove(temporary, ignored);
-    fail(cannot_write, ec.message());
-  }
-}
-
 // ---------------------------------------------------------------------------------------------
 // Constraints
 
@@ -1153,6 +1140,43 @@ void check_against_earlier(const Constraint& c, const std::map<int, Constraint>&
 
 }  // namespace
 
+// Writes next to the target and renames over it: a failure midway leaves no partial file,
+// and a reader never sees one. A link is followed (renaming over it would replace the link, not
+// the file it names), and what is not a regular file (/dev/null, a pipe) is written straight.
+void write_text_file(const std::string& path, const std::string& content) {
+  namespace fs = std::filesystem;
+  const std::string cannot_write = "cannot write '" + path + "'";
+  std::error_code ec;
+  fs::path target = path;
+  for (int hops = 0; fs::is_symlink(fs::symlink_status(target, ec)); ++hops) {
+    if (hops == 40) fail(cannot_write, "too many levels of symbolic links");
+    const fs::path link = fs::read_symlink(target, ec);
+    if (ec) fail(cannot_write, ec.message());
+    target = link.is_absolute() ? link : target.parent_path() / link;
+  }
+  const fs::file_status status = fs::status(target, ec);
+  if (fs::is_directory(status)) fail(cannot_write, "it is a directory");
+  const bool through = fs::exists(status) && !fs::is_regular_file(status);
+  const std::string written_to = through ? target.string() : temporary_name_next_to(target.string());
+  std::FILE* file = std::fopen(written_to.c_str(), "wb");
+  if (!file) fail(cannot_write, std::strerror(errno));
+  const bool written = std::fwrite(content.data(), 1, content.size(), file) == content.size();
+  int saved_errno = errno;
+  const bool closed = std::fclose(file) == 0;  // a full disk may show only here
+  if (written && !closed) saved_errno = errno;
+  std::error_code ignored;
+  if (!written || !closed) {
+    if (!through) fs::remove(written_to, ignored);
+    fail(cannot_write, std::strerror(saved_errno));
+  }
+  if (through) return;
+  fs::rename(written_to, target, ec);
+  if (ec) {
+    fs::remove(written_to, ignored);
+    fail(cannot_write, ec.message());
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Public interface
 
@@ -1191,7 +1215,7 @@ ConstraintMap read_constraints(const std::string& path, int num_vertices) {
 void write_obj(const std::string& path, const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                const Eigen::MatrixX2d& UV) {
   check_writable(path, V, F, UV);
-  write_atomically(path, obj_text(V, F, UV));
+  write_text_file(path, obj_text(V, F, UV));
 }
 
 }  // namespace injective_param

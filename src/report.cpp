@@ -1,10 +1,9 @@
 #include <injective_param/report.hpp>
 
-#include <cerrno>
+#include <injective_param/io.hpp>
+
 #include <cmath>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <sstream>
 
 namespace injective_param {
@@ -66,14 +65,6 @@ std::string to_json(const Result& result) {
     o << (i ? ",\n    " : "\n    ") << stage_json(result.stages[i]);
   o << "\n  ]\n}\n";
   return o.str();
-}
-
-void write_text_file(const std::string& path, const std::string& text) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw InputError("cannot write '" + path + "': " + std::strerror(errno));
-  out << text;
-  out.close();
-  if (!out) throw InputError("cannot write '" + path + "': write failed");
 }
 
 void write_svg(const std::string& path, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,

@@ -74,6 +74,28 @@ expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
 expect 1 "^error: .*--time-limit" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit -3
+# One file under two spellings is still one file; an output that cannot be written is refused
+# before the solve, not after it; a repeated option is an error, not "the last one wins".
+expect 1 "^error: .*same file, given for two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/./a.obj"
+expect 1 "^error: cannot write .*nodir/r.json.*does not exist" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/r.obj" --report "$TMP/nodir/r.json"
+[ ! -e "$TMP/r.obj" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: r.obj written before a refused output"; }
+expect 1 "^error: cannot write .*is a directory" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP"
+expect 1 "^error: option --output is given twice" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/x1.obj" -o "$TMP/x2.obj"
+# An output that is a link is written through it; one that is no regular file (a FIFO here,
+# /dev/null for root) is written into, not replaced.
+ln -s "$TMP/linked.obj" "$TMP/link.obj"
+expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/link.obj"
+[ -L "$TMP/link.obj" ] && [ -s "$TMP/linked.obj" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: symbolic link replaced"; }
+mkfifo "$TMP/fifo"
+(cat "$TMP/fifo" >"$TMP/from_fifo") &
+expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/fifo"
+wait
+[ -p "$TMP/fifo" ] && grep -q '^vt ' "$TMP/from_fifo" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: FIFO replaced or not written"; }
+# A constraint on a vertex of no face is refused; unconstrained, such a vertex gets (0, 0).
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 9 9 9\nf 1 2 3\n' >"$TMP/iso.obj"
+expect 1 "^error: .*vertex 3 is constrained but belongs to no face" -- bash -c "printf '3 7 7\n' >'$TMP/iso.txt'; '$CLI' solve '$TMP/iso.obj' '$TMP/iso.txt' -o '$TMP/iso_out.obj'"
+expect 0 "^success" -- bash -c "printf '0 4 4\n1 6 4\n' >'$TMP/iso2.txt'; '$CLI' solve '$TMP/iso.obj' '$TMP/iso2.txt' -o '$TMP/iso_out.obj'"
+expect 0 "^vt 0 0$" -- sed -n 8p "$TMP/iso_out.obj"
 
 # --- usage errors ---
 expect 1 "^error: unknown command" -- "$CLI" frobnicate
@@ -104,6 +126,8 @@ bad_mesh closed.obj "no boundary.*Euler characteristic 2" "v 0 0 0\nv 1 0 0\nv 0
 bad_mesh twoparts.obj "2 connected components" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 0 0\nv 6 0 0\nv 5 1 0\nf 1 2 3\nf 4 5 6\n"
 bad_mesh zeroarea.obj "zero 3D area.*face 1" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 4 2\n"
 bad_mesh orient.obj "opposite orientation" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nf 1 2 3\nf 1 2 4\n"
+bad_mesh lowest.obj ":4: relative vertex index -9223372036854775808" "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -9223372036854775808\nv 1 1 0\n"
+bad_mesh huge.obj "vertex 1 has a coordinate beyond the supported range" "v 0 0 0\nv 1e160 0 0\nv 0 1e160 0\nf 1 2 3\n"
 
 # --- malformed constraints ---
 expect 1 "^error: cannot open" -- "$CLI" check "$DATA/grid.obj" "$TMP/none.txt" "$DATA/grid_valid.obj"
@@ -114,6 +138,7 @@ bad_constraints ":1:" "-1 0 0\n"
 bad_constraints ":2:.*(finite|nan|inf)" "0 0 0\n4 nan 1\n"
 bad_constraints "(lines? 1 and 3|:3:).*vertex 4|vertex 4.*(lines? 1 and 3|:3:)" "4 1 1\n0 0 0\n4 1 2\n"
 bad_constraints "vertices 2 and 6" "2 0.5 0.5\n6 0.5 0.5\n"
+expect 1 "^error: .*vertex 8.*beyond the supported range" -- bash -c "printf '0 0 0\n8 1e155 1e155\n' >'$TMP/far.txt'; '$CLI' solve '$DATA/grid.obj' '$TMP/far.txt' -o '$TMP/far.obj'"
 
 # --- malformed results ---
 printf 'v 0 0 0\nvt 0 0\nvt 1 1\nf 1/1 1/2 1/1\n' >"$TMP/r.obj"

@@ -183,6 +183,12 @@ TEST_CASE("OBJ, OFF and PLY read the same mesh bit-exactly", "[io]") {
       dir.file("m.ply", ply_ascii_of(V, F)),
       dir.file("le.ply", ply_binary_of(V, F, false)),
       dir.file("be.ply", ply_binary_of(V, F, true)),
+      // Elements without properties take no bytes, whatever their count (2^31 - 1 each).
+      dir.file("empty-elements.ply", [&] {
+        std::string text = ply_binary_of(V, F, false);
+        const std::string junk = "element junk 2147483647\n";
+        return text.insert(text.find("end_header"), junk + junk + junk);
+      }()),
   };
   for (const std::string& path : paths) {
     INFO(path);
@@ -491,6 +497,11 @@ TEST_CASE("OBJ parse errors name the line", "[io]") {
   SECTION("relative index before the first vertex") {
     const std::string path = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n");
     REQUIRE_THROWS_WITH(read_mesh(path), Contains(path + ":4: relative vertex index -4"));
+    // The most negative 64-bit index: its negation overflows.
+    const std::string lowest = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -9223372036854775808\nv 1 1 0\n");
+    REQUIRE_THROWS_WITH(read_mesh(lowest), Contains(lowest + ":4: relative vertex index -9223372036854775808"));
+    const std::string lowest_vt = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/-9223372036854775808 3/1\n");
+    REQUIRE_THROWS_WITH(read_mesh(lowest_vt), Contains(lowest_vt + ":5: relative texture index"));
   }
   SECTION("index 0") {
     const std::string path = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n");
@@ -556,6 +567,15 @@ TEST_CASE("OFF errors", "[io]") {
   SECTION("unsupported variant") {
     const std::string path = off("4OFF\n1 1 0\n");
     REQUIRE_THROWS_WITH(read_mesh(path), Contains(path + ":1: unsupported OFF variant '4OFF'"));
+  }
+  SECTION("values beyond x y z under a plain OFF header are named, not silently dropped") {
+    const std::string path = off("OFF\n4 1 0\n0 0 0\n1 0 0 1 0 0\n0 1 0\n1 1 0 7\n3 0 1 2\n");
+    const MeshData data = read_mesh(path);
+    REQUIRE(data.warnings.size() == 1);
+    CHECK_THAT(data.warnings[0], Contains(path + ": 2 vertex line(s) with more than 3 values") &&
+                                     Contains("(first: line 4)"));
+    const std::string coloured = dir.file("c.off", "COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n3 0 1 2\n");
+    CHECK(read_mesh(coloured).warnings.empty());
   }
 }
 

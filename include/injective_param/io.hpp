@@ -26,6 +26,10 @@
 //                            file next to `path` and renamed over it, so a failure leaves no
 //                            partial file. Non-finite V or UV is refused (read_mesh would reject
 //                            the file). Does not check whether `path` is an input file.
+//   write_text_file(path, text)  how write_obj writes: to a temporary file next to `path`,
+//                            renamed over it; through a symbolic link to the file it names; a
+//                            path that exists but is no regular file (/dev/null, a pipe) is
+//                            written directly.
 // All readers throw InputError naming the file and the line of the problem ("path:LINE: what";
 // binary PLY names the element and byte offset). Warnings start with the path. None of them
 // judge topology: build_mesh / validate_disk_mesh (mesh.hpp) do that.
@@ -56,5 +60,7 @@ ConstraintMap read_constraints(const std::string& path, int num_vertices);
 
 void write_obj(const std::string& path, const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                const Eigen::MatrixX2d& UV);
+
+void write_text_file(const std::string& path, const std::string& text);
 
 }  // namespace injective_param

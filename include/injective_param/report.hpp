@@ -5,7 +5,8 @@
 //   write_svg(path, F, UV, constraints, opts)   a picture of the layout: faces, boundary,
 //                        constrained vertices and their targets (joined by a line when they
 //                        differ), flipped or degenerate faces filled red (exact test).
-// Both throw InputError when the file cannot be written.
+// write_svg throws InputError when the file cannot be written (write the JSON with io.hpp's
+// write_text_file).
 #pragma once
 
 #include <injective_param/injective_param.hpp>
@@ -15,7 +16,6 @@
 namespace injective_param {
 
 std::string to_json(const Result& result);
-void write_text_file(const std::string& path, const std::string& text);
 
 struct SvgOptions {
   int size = 1024;  // width of the picture in pixels; the height follows the layout's aspect

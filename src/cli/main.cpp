@@ -104,6 +104,7 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
     if (a.size() > 1 && a[0] == '-') {
       if (std::find(with_value.begin(), with_value.end(), a) != with_value.end()) {
         if (i + 1 >= argc) throw UsageError("option " + a + " needs a value");
+        if (args.values.count(a)) throw UsageError("option " + a + " is given twice");
         args.values[a] = argv[++i];
       } else if (std::find(flags.begin(), flags.end(), a) != flags.end()) {
         args.flags.push_back(a);
@@ -144,12 +145,31 @@ ip::MeshData load_disk_mesh(const std::string& path) {
   return data;
 }
 
-// An output must not replace an input: the user did not ask for that.
-void check_output_path(const std::string& output, const std::vector<std::string>& inputs) {
+// Whether two paths name one file, existing or not ("out.obj", "./out.obj", a link to it).
+bool same_file(const std::string& a, const std::string& b) {
   std::error_code ec;
-  for (const auto& in : inputs)
-    if (fs::exists(output, ec) && fs::equivalent(output, in, ec))
-      throw UsageError("output '" + output + "' is the input file '" + in + "'; choose another name");
+  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
+  const fs::path ca = fs::weakly_canonical(fs::absolute(a, ec), ec), cb = fs::weakly_canonical(fs::absolute(b, ec), ec);
+  return !ec && ca == cb;
+}
+
+// Before any work: an output must not replace an input (the user did not ask for that) or
+// another output, and must be writable where it is, so that a long solve is not lost at the end.
+void check_output_paths(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
+  std::error_code ec;
+  for (size_t i = 0; i < outputs.size(); ++i) {
+    const std::string& output = outputs[i];
+    for (const auto& in : inputs)
+      if (same_file(output, in))
+        throw UsageError("output '" + output + "' is the input file '" + in + "'; choose another name");
+    for (size_t j = 0; j < i; ++j)
+      if (same_file(output, outputs[j]))
+        throw UsageError("'" + output + "' and '" + outputs[j] + "' are the same file, given for two outputs");
+    if (fs::is_directory(output, ec)) throw UsageError("cannot write '" + output + "': it is a directory");
+    const fs::path parent = fs::absolute(output, ec).parent_path();
+    if (!fs::is_directory(parent, ec))
+      throw UsageError("cannot write '" + output + "': directory '" + parent.string() + "' does not exist");
+  }
 }
 
 int parse_int(const std::string& option, const std::string& text) {
@@ -171,11 +191,7 @@ int cmd_solve(int argc, char** argv) {
   std::vector<std::string> outputs{output};
   for (const auto& extra : {report, svg})
     if (!extra.empty()) outputs.push_back(extra);
-  for (size_t i = 0; i < outputs.size(); ++i) {
-    check_output_path(outputs[i], {mesh_path, constraints_path});
-    for (size_t j = 0; j < i; ++j)
-      if (outputs[i] == outputs[j]) throw UsageError("'" + outputs[i] + "' is given for two outputs");
-  }
+  check_output_paths(outputs, {mesh_path, constraints_path});
 
   ip::Options options;
   if (args.values.count("--time-limit")) {
@@ -266,7 +282,7 @@ int cmd_tutte(int argc, char** argv) {
     else if (w == "mean-value") options.weights = ip::TutteWeights::MeanValue;
     else throw UsageError("--weights expects mean-value or uniform, got '" + w + "'");
   }
-  check_output_path(output, {path});
+  check_output_paths({output}, {path});
   const ip::MeshData data = load_disk_mesh(path);
   const Eigen::MatrixX2d UV = ip::tutte_embedding(data.V, data.F, options);
   const ip::Certificate certificate = ip::verify(data.V, data.F, UV, {});
