@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <sstream>
 #include <tuple>
@@ -15,9 +16,10 @@
 namespace injective_param {
 namespace {
 
-// The range in which squared lengths, areas and the energy's |J|² stay finite and normal.
-constexpr double kLargestCoordinate = 1e100;
-constexpr double kSmallestExtent = 1e-100;
+// Within these bounds a target-to-mesh scale ratio is at most 1e50, so that |J|², det J² and
+// the energy stay finite and normal in double precision.
+constexpr double kLargestCoordinate = 1e25;
+constexpr double kSmallestExtent = 1e-25;
 
 struct UnionFind {
   std::vector<int> parent;
@@ -230,34 +232,33 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
     if (!V.row(i).allFinite() || V.row(i).cwiseAbs().maxCoeff() > kLargestCoordinate) {
       std::ostringstream s;
       s.precision(17);
-      s << "vertex " << i << " has a " << (V.row(i).allFinite() ? "coordinate beyond the supported range (|x| <= 1e100)" : "non-finite coordinate")
+      s << "vertex " << i << " has a " << (V.row(i).allFinite() ? "coordinate beyond the supported range (|x| <= 1e25)" : "non-finite coordinate")
         << " (" << V(i, 0) << ", " << V(i, 1) << ", " << V(i, 2) << ")";
       throw InputError(s.str());
     }
   const Topology t = analyze_topology(F, static_cast<int>(V.rows()));
   if (!t.is_disk()) throw InputError(t.why_not_disk());
 
-  // Squared lengths and areas of a mesh smaller than this underflow: no rest shape to measure.
-  const double extent = (V.colwise().maxCoeff() - V.colwise().minCoeff()).cwiseAbs().maxCoeff();
+  // The extent of the faces' vertices (a vertex of no face says nothing about the mesh's size).
+  Eigen::RowVector3d lo = Eigen::RowVector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) lo = lo.cwiseMin(V.row(F(f, c))), hi = hi.cwiseMax(V.row(F(f, c)));
+  const double extent = (hi - lo).maxCoeff();
   if (!(extent >= kSmallestExtent)) {
     std::ostringstream s;
-    s << "the mesh's extent " << extent << " is below the supported range (>= 1e-100): scale it up";
+    s << "the mesh's extent " << extent << " is below the supported range (>= 1e-25): scale it up";
     throw InputError(s.str());
   }
 
   // Zero area in 3D has no rest shape to measure distortion against. Relative to the longest
-  // edge so that a sliver rounded to a line is caught too, on edges scaled to about 1 so that
-  // neither the squares nor the cross product under- or overflow.
+  // edge so that a sliver rounded to a line is caught too.
   int zero_area = 0;
   Eigen::Index first_zero = -1;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
-    const double scale = std::max({(b - a).cwiseAbs().maxCoeff(), (c - b).cwiseAbs().maxCoeff(),
-                                   (a - c).cwiseAbs().maxCoeff()});
-    const Eigen::Vector3d ab = (b - a) / scale, bc = (c - b) / scale, ca = (a - c) / scale;
-    const double longest2 = std::max({ab.squaredNorm(), bc.squaredNorm(), ca.squaredNorm()});
-    const double twice_area = ab.cross(-ca).norm();
-    if (!(scale > 0) || !(twice_area > 1e-14 * longest2)) {
+    const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+    const double twice_area = (b - a).cross(c - a).norm();
+    if (!(twice_area > 1e-14 * longest2)) {
       if (zero_area++ == 0) first_zero = f;
     }
   }
@@ -289,7 +290,7 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
       std::ostringstream s;
       s.precision(17);
       s << "constraint target of vertex " << v << " (" << target.x() << ", " << target.y()
-        << ") is beyond the supported range (|u|, |v| <= 1e100)";
+        << ") is beyond the supported range (|u|, |v| <= 1e25)";
       throw InputError(s.str());
     }
   }

@@ -30,9 +30,10 @@ namespace {
 using K = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = K::Point_2;
 
-// A scaffold need not dwarf the mesh: refinement aims at no more points than this or 4n. The
-// benchmark's step-3 scaffolds have at most 2n (camel-patch2.fold.2: 15954 points, n = 8019).
-constexpr double kMaxRefinementPoints = 20000;
+// A scaffold need not dwarf the mesh: the area bound asks for no more triangles of the largest
+// size than this or 4n. The benchmark's step-3 scaffolds have at most 2n points
+// (camel-patch2.fold.2: 15954, n = 8019), all below it.
+constexpr double kLargestTriangleCount = 20000;
 
 struct FaceInfo {
   int level = -1;  // nesting level: 0 outside the box, 1 scaffold region, 2 inside P; -1 unknown
@@ -385,9 +386,9 @@ Scaffold build_scaffold(const Eigen::MatrixX2d& UV, const std::vector<int>& boun
     const double region_area =
         polygon_area(T.points, 0, T.num_box) - polygon_area(T.points, T.num_box, T.points.size());
     // Targets far from a small mesh would ask for (box side / l)² points (10^10 for a 9-vertex
-    // grid pulled 10^6 edges away): beyond max(4n, kMaxRefinementPoints) the triangles grow.
-    const double max_points = std::max(4.0 * n, kMaxRefinementPoints);
-    refine(T.cdt, std::max(options.rho * l * l, region_area / max_points), n + static_cast<int>(T.num_box),
+    // grid pulled 10^6 edges away): beyond max(4n, kLargestTriangleCount) the triangles grow.
+    const double max_triangles = std::max(4.0 * n, kLargestTriangleCount);
+    refine(T.cdt, std::max(options.rho * l * l, region_area / max_triangles), n + static_cast<int>(T.num_box),
            region_area, added);
     check_constraints_intact(T);
   }

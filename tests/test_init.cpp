@@ -75,6 +75,9 @@ TEST_CASE("Tutte mean-value weights stay finite at a corner of nearly 180 degree
   const Certificate certificate = verify(V, F, UV, {});
   INFO(certificate.summary());
   CHECK(certificate.injective);
+
+  V(2, 1) = 0;  // exactly on the edge: no weight exists, and tutte_embedding says so
+  REQUIRE_THROWS_WITH(tutte_embedding(V, F), Catch::Contains("face 0") && Catch::Contains("straight angle at vertex 2"));
 }
 
 TEST_CASE("Tutte embedding of a non-disk is an input error", "[init]") {

@@ -135,11 +135,15 @@ TEST_CASE("validate_disk_mesh names bad vertices and faces", "[mesh]") {
     REQUIRE_THROWS_WITH(validate_disk_mesh(V, F), Contains("zero 3D area") && Contains("face 0"));
   }
   SECTION("scales at both ends of the supported range, and beyond") {
-    // Squared edges overflow at 1e160 and underflow at 1e-160: the area test must not.
-    CHECK(validate_disk_mesh(1e90 * V, F).empty());
-    CHECK(validate_disk_mesh(1e-90 * V, F).empty());
-    REQUIRE_THROWS_WITH(validate_disk_mesh(1e160 * V, F), Contains("vertex 1") && Contains("supported range"));
-    REQUIRE_THROWS_WITH(validate_disk_mesh(1e-160 * V, F), Contains("extent") && Contains("supported range"));
+    // (solve at both ends: test_solve.cpp)
+    CHECK(validate_disk_mesh(1e12 * V, F).empty());
+    CHECK(validate_disk_mesh(1e-12 * V, F).empty());
+    REQUIRE_THROWS_WITH(validate_disk_mesh(1e26 * V, F), Contains("vertex 1") && Contains("supported range"));
+    REQUIRE_THROWS_WITH(validate_disk_mesh(1e-26 * V, F), Contains("extent") && Contains("supported range"));
+    // The extent is that of the faces: a far vertex of no face does not make a tiny mesh usable.
+    Eigen::MatrixXd W(10, 3);
+    W << 1e-26 * V, Eigen::RowVector3d(1, 1, 1);
+    REQUIRE_THROWS_WITH(validate_disk_mesh(W, F), Contains("extent"));
   }
   SECTION("empty") {
     REQUIRE_THROWS_WITH(validate_disk_mesh(V, Eigen::MatrixXi(0, 3)), Contains("no faces"));
@@ -180,7 +184,7 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, range), Contains("index 9 out of range"));
   ConstraintMap nan{{3, {0, std::numeric_limits<double>::quiet_NaN()}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, nan), Contains("vertex 3") && Contains("not finite"));
-  ConstraintMap huge{{3, {0, 1e155}}};
+  ConstraintMap huge{{3, {0, 1e26}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, huge), Contains("vertex 3") && Contains("supported range"));
   ConstraintMap isolated{{9, {7, 7}}};  // vertex 9 exists (10 vertices) but is in no face
   REQUIRE_THROWS_WITH(validate_constraints(F, 10, isolated), Contains("vertex 9") && Contains("no face"));

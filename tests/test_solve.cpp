@@ -248,6 +248,22 @@ TEST_CASE("solve: a vertex of no face ends at (0, 0), as the warning says", "[so
   require_certified(e, constraints, result);
 }
 
+TEST_CASE("solve: meshes and targets at the ends of the supported range", "[solve]") {
+  // Coordinates up to 1e25, meshes down to 1e-25, so target-to-mesh ratios of up to 1e50.
+  const Example e = load("wavy_disk.ply");
+  const int a = nearest(e.tutte, 0.3, 0.0), b = nearest(e.tutte, -0.3, 0.1);
+  for (const auto& [mesh_scale, target_scale] : std::vector<std::pair<double, double>>{
+           {1e24, 1e24}, {1e-24, 1e-24}, {1e-24, 1e24}, {1e24, 1e-24}}) {
+    INFO("mesh scale " << mesh_scale << ", target scale " << target_scale);
+    Example scaled = e;
+    scaled.data.V *= mesh_scale;
+    const ConstraintMap constraints{{a, {0.2 * target_scale, 0.1 * target_scale}},
+                                    {b, {-0.3 * target_scale, 0.2 * target_scale}}};
+    const Result result = solve(scaled.data.V, scaled.data.F, constraints);
+    require_certified(scaled, constraints, result);
+  }
+}
+
 TEST_CASE("solve: the three entry points agree and runs are deterministic", "[solve]") {
   const Example e = load("saddle.obj");
   const ConstraintMap constraints{{0, {0, 0}}, {36, {1, 0}}, {1368, {1, 1}}, {684, {0.8, 0.2}}};

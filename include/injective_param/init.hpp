@@ -10,7 +10,8 @@
 //   stats = initial_layout(V, F, UV, opts, sd, control)   step 1 of the pipeline: UV = Tutte,
 //                                      then opts.scaf_iterations of free-boundary SCAF
 //                                      (sd_optimizer.hpp), which keeps it globally injective.
-// Throws InputError unless (V, F) is a topological disk (see mesh.hpp).
+// Throws InputError unless (V, F) is a topological disk (see mesh.hpp), and for a corner of
+// exactly 180° (a face of zero area, which validate_disk_mesh refuses).
 #pragma once
 
 #include <injective_param/detail/sparse_cholesky.hpp>
@@ -99,6 +100,9 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
       // rounding); past 1 + cos theta = 1e-5, where it still keeps 11 digits, the second.
       const double cross = eij.cross(eik).norm(), dot = eij.dot(eik), lengths = lij * lik;
       const double tan_half = lengths + dot >= 1e-5 * lengths ? cross / (lengths + dot) : (lengths - dot) / cross;
+      if (!std::isfinite(tan_half))  // a straight angle: validate_disk_mesh refuses such a face
+        throw InputError("Tutte embedding: face " + std::to_string(f) + " has a straight angle at vertex " +
+                         std::to_string(i) + " (zero area)");
       add_weight(i, j, tan_half / lij);
       add_weight(i, k, tan_half / lik);
     }

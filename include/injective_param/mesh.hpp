@@ -9,12 +9,12 @@
 //   set_texcoords(mesh, UV)          writes UV row i into vertex i's texcoord.
 //   analyze_topology(F, n)           boundary loops, Euler characteristic, components.
 //   validate_disk_mesh(V, F)         throws InputError unless (V, F) is a usable disk: finite
-//                                    coordinates of magnitude <= 1e100 and an extent >= 1e-100,
+//                                    coordinates of magnitude <= 1e25, faces spanning >= 1e-25,
 //                                    manifold, one component, one boundary loop, χ = 1, no face
 //                                    of zero 3D area. Returns warnings (unreferenced vertices,
 //                                    which get UV (0, 0)) for the caller to print.
 //   validate_constraints(F, n, C)    throws InputError for an index out of range, a vertex of no
-//                                    face, a target that is not finite or beyond 1e100, two
+//                                    face, a target that is not finite or beyond 1e25, two
 //                                    vertices sharing a target, or a face whose three corners are
 //                                    constrained to a clockwise or collinear triangle.
 #pragma once
