@@ -21,6 +21,9 @@
 #include <string_view>
 #include <utility>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 namespace injective_param {
 namespace {
 
@@ -1140,37 +1143,45 @@ void check_against_earlier(const Constraint& c, const std::map<int, Constraint>&
 
 }  // namespace
 
-// Writes next to the target and renames over it: a failure midway leaves no partial file,
-// and a reader never sees one. A link is followed (renaming over it would replace the link, not
-// the file it names), and what is not a regular file (/dev/null, a pipe) is written straight.
+// A regular file (or a new name) is written to a temporary file next to it and renamed over it:
+// a failure midway leaves no partial file, and a reader never sees one. Through a symbolic link,
+// and into a FIFO or a character device (/dev/null, /dev/stdout), the bytes go in place where
+// the kernel's lookup leads: a rename would replace the link or the device, not write to it.
 void write_text_file(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
   const std::string cannot_write = "cannot write '" + path + "'";
   std::error_code ec;
-  fs::path target = path;
-  for (int hops = 0; fs::is_symlink(fs::symlink_status(target, ec)); ++hops) {
-    if (hops == 40) fail(cannot_write, "too many levels of symbolic links");
-    const fs::path link = fs::read_symlink(target, ec);
-    if (ec) fail(cannot_write, ec.message());
-    target = link.is_absolute() ? link : target.parent_path() / link;
-  }
-  const fs::file_status status = fs::status(target, ec);
+  const fs::file_status status = fs::status(path, ec);  // of what the links lead to
   if (fs::is_directory(status)) fail(cannot_write, "it is a directory");
-  const bool through = fs::exists(status) && !fs::is_regular_file(status);
-  const std::string written_to = through ? target.string() : temporary_name_next_to(target.string());
-  std::FILE* file = std::fopen(written_to.c_str(), "wb");
-  if (!file) fail(cannot_write, std::strerror(errno));
-  const bool written = std::fwrite(content.data(), 1, content.size(), file) == content.size();
-  int saved_errno = errno;
-  const bool closed = std::fclose(file) == 0;  // a full disk may show only here
-  if (written && !closed) saved_errno = errno;
-  std::error_code ignored;
-  if (!written || !closed) {
-    if (!through) fs::remove(written_to, ignored);
-    fail(cannot_write, std::strerror(saved_errno));
+  const bool special = fs::exists(status) && !fs::is_regular_file(status);
+  if (special && !fs::is_character_file(status) && !fs::is_fifo(status))
+    fail(cannot_write, "it is neither a regular file, a character device nor a FIFO");
+  const bool in_place = special || fs::is_symlink(fs::symlink_status(path, ec));
+  const std::string written_to = in_place ? path : temporary_name_next_to(path);
+  // Non-blocking open: a FIFO that no process reads is an error, not a wait forever.
+  const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | O_NONBLOCK | (in_place ? O_TRUNC : O_EXCL);
+  const int fd = ::open(written_to.c_str(), flags, 0666);
+  if (fd < 0) fail(cannot_write, errno == ENXIO ? "it is a FIFO that no process reads" : std::strerror(errno));
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  std::size_t done = 0;
+  int saved_errno = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) {
+      saved_errno = errno;
+      break;
+    }
+    done += static_cast<std::size_t>(n);
   }
-  if (through) return;
-  fs::rename(written_to, target, ec);
+  if (::close(fd) != 0 && saved_errno == 0) saved_errno = errno;  // a full disk may show only here
+  std::error_code ignored;
+  if (done < content.size() || saved_errno != 0) {
+    if (!in_place) fs::remove(written_to, ignored);
+    fail(cannot_write, std::strerror(saved_errno ? saved_errno : EIO));
+  }
+  if (in_place) return;
+  fs::rename(written_to, path, ec);
   if (ec) {
     fs::remove(written_to, ignored);
     fail(cannot_write, ec.message());

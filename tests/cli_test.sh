@@ -86,11 +86,21 @@ expect 1 "^error: option --output is given twice" -- "$CLI" tutte "$EX/saddle.ob
 ln -s "$TMP/linked.obj" "$TMP/link.obj"
 expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/link.obj"
 [ -L "$TMP/link.obj" ] && [ -s "$TMP/linked.obj" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: symbolic link replaced"; }
+# The shell holds the FIFO open for reading (fd 3) before the write, so there is no race; the
+# grid's OBJ fits in the pipe's buffer, then 2 s of reading collects it.
 mkfifo "$TMP/fifo"
-(cat "$TMP/fifo" >"$TMP/from_fifo") &
-expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/fifo"
-wait
+exec 3<>"$TMP/fifo"
+expect 0 "wrote" -- "$CLI" tutte "$DATA/grid.obj" -o "$TMP/fifo"
+timeout 2 cat <&3 >"$TMP/from_fifo"
+exec 3>&-
 [ -p "$TMP/fifo" ] && grep -q '^vt ' "$TMP/from_fifo" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: FIFO replaced or not written"; }
+expect 1 "^error: cannot write .*fifo.*no process reads" -- "$CLI" tutte "$DATA/grid.obj" -o "$TMP/fifo"
+expect 0 '"success": true' -- bash -c "'$CLI' solve '$EX/saddle.obj' '$EX/saddle.constraints' -o '$TMP/p.obj' --report /dev/stdout --quiet | cat"
+expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o /dev/null
+[ -c /dev/null ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: /dev/null replaced"; }
+# A link to a file not written yet is the file it names, for the two-outputs check too.
+ln -s "$TMP/target.obj" "$TMP/dangling.json"
+expect 1 "^error: .*same file, given for two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/target.obj" --report "$TMP/dangling.json"
 # A constraint on a vertex of no face is refused; unconstrained, such a vertex gets (0, 0).
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 9 9 9\nf 1 2 3\n' >"$TMP/iso.obj"
 expect 1 "^error: .*vertex 3 is constrained but belongs to no face" -- bash -c "printf '3 7 7\n' >'$TMP/iso.txt'; '$CLI' solve '$TMP/iso.obj' '$TMP/iso.txt' -o '$TMP/iso_out.obj'"

@@ -22,14 +22,14 @@
 //                            target. A repeated identical line is accepted; an empty file is valid.
 //   write_obj(path, V, F, UV)    `v` lines in order, one `vt` per vertex (vt index = vertex
 //                            index), `f a/a b/b c/c`, every number printed as %.17g so that a
-//                            UV written and read back is bit-identical. Written to a temporary
-//                            file next to `path` and renamed over it, so a failure leaves no
-//                            partial file. Non-finite V or UV is refused (read_mesh would reject
-//                            the file). Does not check whether `path` is an input file.
+//                            UV written and read back is bit-identical. Written as
+//                            write_text_file writes, so a failure leaves no partial file.
+//                            Non-finite V or UV is refused (read_mesh would reject the file).
+//                            Does not check whether `path` is an input file.
 //   write_text_file(path, text)  how write_obj writes: to a temporary file next to `path`,
-//                            renamed over it; through a symbolic link to the file it names; a
-//                            path that exists but is no regular file (/dev/null, a pipe) is
-//                            written directly.
+//                            renamed over it; but in place through a symbolic link, and into a
+//                            FIFO or character device (/dev/null, /dev/stdout). A FIFO with no
+//                            reader, a directory or a block device is an InputError.
 // All readers throw InputError naming the file and the line of the problem ("path:LINE: what";
 // binary PLY names the element and byte offset). Warnings start with the path. None of them
 // judge topology: build_mesh / validate_disk_mesh (mesh.hpp) do that.

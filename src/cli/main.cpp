@@ -6,14 +6,21 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <iostream>
 #include <map>
 #include <string>
 #include <vector>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace ip = injective_param;
 namespace fs = std::filesystem;
@@ -145,30 +152,67 @@ ip::MeshData load_disk_mesh(const std::string& path) {
   return data;
 }
 
-// Whether two paths name one file, existing or not ("out.obj", "./out.obj", a link to it).
-bool same_file(const std::string& a, const std::string& b) {
+// Where writing `p` lands: the file it names once links are followed (by hand, so that a link
+// to a file not yet written resolves too). Empty when that cannot be worked out.
+fs::path landing(const std::string& p) {
   std::error_code ec;
-  if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
-  const fs::path ca = fs::weakly_canonical(fs::absolute(a, ec), ec), cb = fs::weakly_canonical(fs::absolute(b, ec), ec);
-  return !ec && ca == cb;
+  fs::path x = fs::absolute(p, ec);
+  if (ec) return {};
+  for (int hops = 0; hops < 40 && fs::is_symlink(fs::symlink_status(x, ec)); ++hops) {
+    const fs::path to = fs::read_symlink(x, ec);
+    if (ec) return {};
+    x = to.is_absolute() ? to : x.parent_path() / to;
+  }
+  const fs::path canonical = fs::weakly_canonical(x, ec);
+  return ec ? fs::path{} : canonical;
+}
+
+// Whether two paths name one file, existing or not ("out.obj", "./out.obj", a link to it). By
+// device and inode when both exist: std::filesystem::equivalent says no for FIFOs.
+bool same_file(const std::string& a, const std::string& b) {
+  struct stat sa {}, sb {};
+  if (::stat(a.c_str(), &sa) == 0 && ::stat(b.c_str(), &sb) == 0)
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  const fs::path la = landing(a), lb = landing(b);
+  return !la.empty() && la == lb;
+}
+
+// Whether `output` can be written, tried before any work: an existing file must be writable,
+// and where a new one (or write_text_file's temporary) goes, a file must be creatable.
+std::string why_not_writable(const std::string& output) {
+  struct stat st {};
+  const bool exists = ::stat(output.c_str(), &st) == 0;
+  if (exists && S_ISDIR(st.st_mode)) return "it is a directory";
+  if (exists && ::access(output.c_str(), W_OK) != 0) return std::strerror(errno);
+  if (exists && !S_ISREG(st.st_mode)) return "";  // a device or FIFO is written in place
+  const fs::path target = landing(output);
+  if (target.empty()) return "its directory cannot be resolved";
+  const fs::path directory = target.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(directory, ec)) return "directory '" + directory.string() + "' does not exist";
+  const std::string probe = (directory / (".injective-param-probe-" + std::to_string(::getpid()))).string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) return "cannot create a file in '" + directory.string() + "': " + std::strerror(errno);
+  ::close(fd);
+  ::unlink(probe.c_str());
+  return "";
 }
 
 // Before any work: an output must not replace an input (the user did not ask for that) or
-// another output, and must be writable where it is, so that a long solve is not lost at the end.
+// another output, and must be writable, so that a long solve is not lost at the end.
 void check_output_paths(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
-  std::error_code ec;
   for (size_t i = 0; i < outputs.size(); ++i) {
     const std::string& output = outputs[i];
     for (const auto& in : inputs)
       if (same_file(output, in))
         throw UsageError("output '" + output + "' is the input file '" + in + "'; choose another name");
+    std::error_code ec;
+    const bool discard = fs::is_character_file(output, ec);  // /dev/null twice clobbers nothing
     for (size_t j = 0; j < i; ++j)
-      if (same_file(output, outputs[j]))
+      if (!discard && same_file(output, outputs[j]))
         throw UsageError("'" + output + "' and '" + outputs[j] + "' are the same file, given for two outputs");
-    if (fs::is_directory(output, ec)) throw UsageError("cannot write '" + output + "': it is a directory");
-    const fs::path parent = fs::absolute(output, ec).parent_path();
-    if (!fs::is_directory(parent, ec))
-      throw UsageError("cannot write '" + output + "': directory '" + parent.string() + "' does not exist");
+    const std::string why = why_not_writable(output);
+    if (!why.empty()) throw UsageError("cannot write '" + output + "': " + why);
   }
 }
 
@@ -341,6 +385,8 @@ int cmd_check(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // A reader that goes away (`... --report /dev/stdout | head`) is a write error with a message.
+  std::signal(SIGPIPE, SIG_IGN);
   const std::map<std::string, std::function<int(int, char**)>> commands = {
       {"solve", cmd_solve}, {"info", cmd_info}, {"tutte", cmd_tutte}, {"check", cmd_check}};
   if (argc < 2) {
