@@ -98,6 +98,11 @@ expect 1 "^error: cannot write .*fifo.*no process reads" -- "$CLI" tutte "$DATA/
 expect 0 '"success": true' -- bash -c "'$CLI' solve '$EX/saddle.obj' '$EX/saddle.constraints' -o '$TMP/p.obj' --report /dev/stdout --quiet | cat"
 expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o /dev/null
 [ -c /dev/null ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: /dev/null replaced"; }
+# A file written over keeps its mode (the new one is renamed into place).
+printf 'old\n' >"$TMP/private.obj"
+chmod 600 "$TMP/private.obj"
+expect 0 "wrote" -- "$CLI" tutte "$DATA/grid.obj" -o "$TMP/private.obj"
+[ "$(stat -c %a "$TMP/private.obj")" = 600 ] && grep -q '^vt ' "$TMP/private.obj" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: mode of a rewritten file changed"; }
 # A link to a file not written yet is the file it names, for the two-outputs check too.
 ln -s "$TMP/target.obj" "$TMP/dangling.json"
 expect 1 "^error: .*same file, given for two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/target.obj" --report "$TMP/dangling.json"
