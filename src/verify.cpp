@@ -364,7 +364,8 @@ void check_constraints(const Eigen::MatrixX2d& UV, const ConstraintMap& constrai
                        const VerifyOptions& options, const Layout& layout, Certificate& cert) {
   cert.num_constraints = static_cast<int>(constraints.size());
   for (const auto& [index, target] : constraints) {
-    const double r = (UV.row(index).transpose() - target).norm();
+    // hypot: a squared distance would overflow for targets beyond 1e154 (reported as inf).
+    const double r = std::hypot(UV(index, 0) - target.x(), UV(index, 1) - target.y());
     if (cert.worst_constraint < 0 || worse_residual(r, cert.max_constraint_residual)) {
       cert.max_constraint_residual = r;
       cert.worst_constraint = index;

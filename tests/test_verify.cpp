@@ -282,6 +282,11 @@ TEST_CASE("verify measures constraint residuals", "[verify]") {
     // %.17g round-trips the double.
     CHECK(json_number(to_json(c), "max_constraint_residual") == c.max_constraint_residual);
   }
+  SECTION("a target far beyond the layout: the residual is a number, not an overflow") {
+    const Certificate c = verify(g.V, g.F, g.UV, {{4, {3e200, 4e200}}});
+    CHECK(c.max_constraint_residual == Approx(5e200));
+    CHECK_FALSE(c.constraints_satisfied);
+  }
   SECTION("within a loose tolerance") {
     VerifyOptions loose;
     loose.constraint_tolerance = 1e-2;
