@@ -54,8 +54,10 @@ struct Options {
                  // the pulls take their step rule from pull_methods
   int max_remesh_rounds = 10;  // remesh + flip-removal rounds before giving up (paper: 10)
   int remesh_stall_rounds = 1;  // ... or after this many rounds in a row without fewer flips (0 =
-                                // never): in a full benchmark run (317 certified of 350) no round
-                                // after one without fewer flips ever led to a success
+                                // never): of 317 certified benchmark cases one reached its success
+                                // in rounds after such a round (camel-patch2.boundary.1, which the
+                                // pulls then certify instead, energy +4%); those rounds took 7% of
+                                // the run's time
   int max_pull_iterations = 1000;  // when the jump to the targets fails: SCAF iterations pulling
                                    // the constrained vertices there through injective layouts
                                    // (a pull also stops when it stalls)
