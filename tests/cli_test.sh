@@ -111,6 +111,7 @@ printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 9 9 9\nf 1 2 3\n' >"$TMP/iso.obj"
 expect 1 "^error: .*vertex 3 is constrained but belongs to no face" -- bash -c "printf '3 7 7\n' >'$TMP/iso.txt'; '$CLI' solve '$TMP/iso.obj' '$TMP/iso.txt' -o '$TMP/iso_out.obj'"
 expect 0 "^success" -- bash -c "printf '0 4 4\n1 6 4\n' >'$TMP/iso2.txt'; '$CLI' solve '$TMP/iso.obj' '$TMP/iso2.txt' -o '$TMP/iso_out.obj'"
 expect 0 "^vt 0 0$" -- sed -n 8p "$TMP/iso_out.obj"
+expect 1 "^error: .*vertex 3 is constrained but belongs to no face" -- "$CLI" check "$TMP/iso.obj" "$TMP/iso.txt" "$TMP/iso_out.obj"
 
 # --- usage errors ---
 expect 1 "^error: unknown command" -- "$CLI" frobnicate
