@@ -116,15 +116,21 @@ void set_texcoords(Mesh& mesh, const Eigen::MatrixX2d& UV) {
     mesh.set_texcoord2D(vh, Mesh::TexCoord2D(UV(vh.idx(), 0), UV(vh.idx(), 1)));
 }
 
+std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices) {
+  std::vector<bool> in_faces(num_vertices, false);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (F(f, c) >= 0 && F(f, c) < num_vertices) in_faces[F(f, c)] = true;
+  return in_faces;
+}
+
 Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices) {
   Topology t;
   t.num_vertices = num_vertices;
   t.num_faces = static_cast<int>(F.rows());
   const int m = t.num_faces;
 
-  std::vector<bool> referenced(num_vertices, false);
-  for (int f = 0; f < m; ++f)
-    for (int c = 0; c < 3; ++c) referenced[F(f, c)] = true;
+  const std::vector<bool> referenced = vertices_in_faces(F, num_vertices);
   t.num_referenced_vertices = static_cast<int>(std::count(referenced.begin(), referenced.end(), true));
 
   // Sort directed corner edges by their undirected key so each edge's faces are adjacent.
@@ -267,9 +273,7 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
 
   std::vector<std::string> warnings;
   if (t.num_referenced_vertices < t.num_vertices) {
-    std::vector<bool> referenced(V.rows(), false);
-    for (Eigen::Index f = 0; f < F.rows(); ++f)
-      for (int c = 0; c < 3; ++c) referenced[F(f, c)] = true;
+    const std::vector<bool> referenced = vertices_in_faces(F, static_cast<int>(V.rows()));
     const auto first = std::find(referenced.begin(), referenced.end(), false) - referenced.begin();
     warnings.push_back(std::to_string(t.num_vertices - t.num_referenced_vertices) +
                        " vertex(es) belong to no face (first: vertex " + std::to_string(first) +
@@ -294,10 +298,7 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
       throw InputError(s.str());
     }
   }
-  std::vector<bool> referenced(num_vertices, false);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int c = 0; c < 3; ++c)
-      if (F(f, c) >= 0 && F(f, c) < num_vertices) referenced[F(f, c)] = true;
+  const std::vector<bool> referenced = vertices_in_faces(F, num_vertices);
   for (const auto& [v, target] : constraints)
     if (!referenced[v])
       throw InputError("vertex " + std::to_string(v) + " is constrained but belongs to no face: it is not part of the mesh to lay out");

@@ -61,9 +61,7 @@ struct Pipeline {
     result.uv = UV;
     // A vertex of no face is outside the problem, yet the similarity of step 2 moved it with
     // the rest: put it at (0, 0), as validation's warning tells the user.
-    std::vector<bool> referenced(V.rows(), false);
-    for (Eigen::Index f = 0; f < F.rows(); ++f)
-      for (int c = 0; c < 3; ++c) referenced[F(f, c)] = true;
+    const std::vector<bool> referenced = vertices_in_faces(F, static_cast<int>(V.rows()));
     for (Eigen::Index v = 0; v < V.rows(); ++v)
       if (!referenced[v]) result.uv.row(v).setZero();
     result.certificate = verify(V, F, result.uv, constraints);

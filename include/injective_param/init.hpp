@@ -54,9 +54,7 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
 
   Eigen::MatrixX2d UV = Eigen::MatrixX2d::Zero(n, 2);
   std::vector<int> unknown(n, -1);  // interior vertex -> column, -1 for boundary / unreferenced
-  std::vector<bool> referenced(n, false);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int c = 0; c < 3; ++c) referenced[F(f, c)] = true;
+  const std::vector<bool> referenced = vertices_in_faces(F, n);
   std::vector<bool> on_boundary(n, false);
   for (int v : loop) on_boundary[v] = true;
   int num_unknowns = 0;

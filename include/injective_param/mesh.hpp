@@ -8,6 +8,8 @@
 //   vertices/faces/texcoords(mesh)   n×3, m×3, n×2 matrices in mesh order.
 //   set_texcoords(mesh, UV)          writes UV row i into vertex i's texcoord.
 //   analyze_topology(F, n)           boundary loops, Euler characteristic, components.
+//   vertices_in_faces(F, n)          n flags: vertex v is a corner of some face (indices outside
+//                                    [0, n) are skipped).
 //   validate_disk_mesh(V, F)         throws InputError unless (V, F) is a usable disk: finite
 //                                    coordinates of magnitude <= 1e25, faces spanning >= 1e-25,
 //                                    manifold, one component, one boundary loop, χ = 1, no face
@@ -72,6 +74,7 @@ struct Topology {
   std::string why_not_disk() const;  // empty when is_disk()
 };
 Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices);
+std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices);
 
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F);
 void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const ConstraintMap& constraints);

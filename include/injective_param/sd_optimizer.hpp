@@ -575,9 +575,7 @@ inline double rescale_optimally(const RestShape& rest, const Eigen::MatrixXi& F,
   }
   const double scale = std::sqrt(std::sqrt(inverse / stretch));
   if (!std::isfinite(scale) || scale <= 0.0) return energy;
-  std::vector<bool> referenced(UV.rows(), false);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) referenced[F(f, k)] = true;
+  const std::vector<bool> referenced = vertices_in_faces(F, static_cast<int>(UV.rows()));
   Eigen::RowVector2d centre = Eigen::RowVector2d::Zero();
   int count = 0;
   for (Eigen::Index v = 0; v < UV.rows(); ++v)

@@ -367,9 +367,7 @@ int cmd_check(int argc, char** argv) {
   const ip::ConstraintMap constraints = ip::read_constraints(constraints_path, n);
   // The layout of a vertex of no face is not read (a result's UVs come from face corners), so a
   // constraint on one could only be judged against a made-up (0, 0); solve refuses it too.
-  std::vector<bool> in_a_face(n, false);
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    for (int c = 0; c < 3; ++c) in_a_face[mesh.F(f, c)] = true;
+  const std::vector<bool> in_a_face = ip::vertices_in_faces(mesh.F, n);
   for (const auto& [v, target] : constraints)
     if (!in_a_face[v])
       throw ip::InputError(constraints_path + ": vertex " + std::to_string(v) +
