@@ -1164,9 +1164,8 @@ void write_text_file(const std::string& path, const std::string& content) {
   const int fd = ::open(written_to.c_str(), flags, 0666);
   if (fd < 0) fail(cannot_write, errno == ENXIO ? "it is a FIFO that no process reads" : std::strerror(errno));
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
-  struct stat replaced {};
-  if (!in_place && ::stat(path.c_str(), &replaced) == 0)  // the file renamed over keeps its mode
-    ::fchmod(fd, replaced.st_mode & 07777);
+  if (!in_place && fs::exists(status))  // the file renamed over keeps its mode
+    ::fchmod(fd, static_cast<mode_t>(status.permissions() & fs::perms::mask));
   std::size_t done = 0;
   int saved_errno = 0;
   while (done < content.size()) {
