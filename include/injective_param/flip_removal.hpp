@@ -88,9 +88,12 @@ struct FlipRemovalOptions {
   double max_singular_value = std::numeric_limits<double>::infinity();  // hi_f, same units; no
                                      // upper bound by default: growing is never what flips a face
   int untangle_sweeps = 20;  // local max–min untangling of what projection leaves; 0 = none
-  int winslow_rounds = 10;   // ε rounds of the Winslow untangling of what is still left (each
-                             // up to 200 L-BFGS steps); 0 = none. 10 rescued 2 of the 24 smallest
-                             // failing benchmark cases; 30 (300 steps) one more, at 3× the cost
+  int winslow_rounds = 200;  // ε rounds of the Winslow untangling of what is still left (each
+                             // up to 50 L-BFGS steps, and it gives up after 15 rounds without a
+                             // new low in its fold count); 0 = none. ε shrinks by about 6% a round
+                             // and the last folds go only near ε ~ 0.005: two benchmark failures
+                             // of 10 rounds of 200 steps (patch-30.dense.1, mesh_with_border.dense.1)
+                             // certify after 23 and 41 rounds
 };
 
 StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, Eigen::MatrixX2d& X,
@@ -599,7 +602,8 @@ inline int untangle_winslow(const Eigen::MatrixXi& F, const LeastSquaresFit& fit
                             const std::vector<double>& scale, Eigen::MatrixX2d& X, int rounds,
                             const StageControl& control) {
   constexpr int rings = 8;               // far enough for a fold's unfolding to spread out
-  constexpr int lbfgs_iterations = 200;  // per ε
+  constexpr int lbfgs_iterations = 50;   // per ε: many short rounds beat few long ones, since
+                                         // the folds go as ε falls, not as one ε converges
   int best_count = count_nonpositive_triangles(F, X);
   if (best_count == 0 || rounds <= 0) return best_count;
 
@@ -638,11 +642,17 @@ inline int untangle_winslow(const Eigen::MatrixXi& F, const LeastSquaresFit& fit
   Eigen::MatrixX2d best = X;
   double min_det = energy.min_det(X);
   double eps = min_det > 0 ? 1e-9 : std::sqrt(1e-12 + 0.04 * min_det * min_det);
+  // Where it succeeds, its own count of folds falls to a new low every few rounds (at most 8
+  // apart on the benchmark); where it cannot, the count hovers above what it started from.
+  constexpr int patience = 15;
+  int fewest_seen = std::numeric_limits<int>::max(), since_fewer = 0;
   for (int round = 0; round < rounds && !control.expired(); ++round) {
     const auto [E_before, E_after] = minimize_winslow(energy, X, eps, lbfgs_iterations, control);
     const int count = count_nonpositive_triangles(F, X);
     if (count < best_count) best_count = count, best = X;
-    if (best_count == 0) break;
+    since_fewer = count < fewest_seen ? 0 : since_fewer + 1;
+    fewest_seen = std::min(fewest_seen, count);
+    if (best_count == 0 || since_fewer >= patience) break;
     min_det = energy.min_det(X);
     const double sigma = std::max(1.0 - E_after / E_before, 0.1);
     const double mu = (1 - sigma) * WinslowEnergy::chi(min_det, eps);
