@@ -455,6 +455,18 @@ TEST_CASE("expired control stops before the first iteration", "[sd_optimizer]") 
   CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
 }
 
+TEST_CASE("expires_within: work that would end past the deadline", "[sd_optimizer]") {
+  StageControl control;
+  CHECK(!control.expires_within(1e9));  // no deadline
+  control.deadline = StageControl::Clock::now() + std::chrono::seconds(100);
+  CHECK(!control.expired());
+  CHECK(!control.expires_within(0));
+  CHECK(!control.expires_within(50));
+  CHECK(control.expires_within(200));
+  control.deadline = StageControl::Clock::now() - std::chrono::seconds(1);
+  CHECK(control.expires_within(0));
+}
+
 TEST_CASE("a deadline mid-run keeps the best injective layout", "[sd_optimizer]") {
   const MeshData mesh = read_mesh(data_path("bumpy_square.obj"));
   Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);

@@ -652,12 +652,17 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   sd_detail::DirectionSolver solver;
   solver.pcg_iterations = options.pcg_iterations;
   SdMethod method = options.method == SdMethod::Hybrid ? SdMethod::Slim : options.method;
+  Clock::time_point previous_start;
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
-    if (control.expired()) {
+    auto t0 = Clock::now();
+    // Time limits are honoured to well within a second: no iteration starts that, taking as long
+    // as the last one, would end past the deadline.
+    const double last_iteration = iteration > 0 ? sd_detail::seconds_between(previous_start, t0) : 0.0;
+    previous_start = t0;
+    if (control.expired() || control.expires_within(last_iteration)) {
       stats.stopped_by_time = true;
       break;
     }
-    auto t0 = Clock::now();
     const Scaffold S = build_scaffold(UV, loop, {}, options.scaffold);
     const Eigen::MatrixX2d W = union_positions(UV, S);
     const Eigen::MatrixXi UF = union_faces(F, S);

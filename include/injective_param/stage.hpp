@@ -3,7 +3,8 @@
 //   StageStats    time, iterations, flips before/after, energy before/after and a per-iteration
 //                 history (energy or flip count) of one stage; solve() collects one per stage.
 //   StageControl  a deadline (Options::time_limit_s) and a progress callback: long loops call
-//                 expired() once per iteration and stop early, returning their best state.
+//                 expired() once per iteration and stop early, returning their best state;
+//                 loops with long iterations ask expires_within(last iteration's seconds).
 #pragma once
 
 #include <chrono>
@@ -32,6 +33,12 @@ struct StageControl {
   std::function<void(const std::string& stage, double fraction)> progress;
 
   bool expired() const { return Clock::now() >= deadline; }
+  // True when work expected to take `seconds` would end past the deadline: a loop whose steps are
+  // long (a SCAF iteration at 288k vertices takes 15 s) asks this with its last step's duration,
+  // so that it stops before the deadline instead of one step after it.
+  bool expires_within(double seconds) const {
+    return std::chrono::duration<double>(deadline - Clock::now()).count() <= seconds;
+  }
   void report(const std::string& stage, double fraction) const {
     if (progress) progress(stage, fraction);
   }
