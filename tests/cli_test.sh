@@ -71,6 +71,8 @@ OMP_NUM_THREADS=4 "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TM
 cmp -s "$TMP/t1.obj" "$TMP/s.obj" && cmp -s "$TMP/t4.obj" "$TMP/s.obj" && passed=$((passed + 1)) ||
   { failed=$((failed + 1)); echo "FAIL: solve gives other bits with another thread count"; }
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
+# check refuses what solve refuses, naming the file.
+expect 1 "^error: .*cw.txt: .*face 0.*clockwise" -- "$CLI" check "$EX/saddle.obj" "$TMP/cw.txt" "$TMP/s.obj"
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
 expect 1 "^error: .*--time-limit" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit -3

@@ -152,6 +152,17 @@ ip::MeshData load_disk_mesh(const std::string& path) {
   return data;
 }
 
+// Reads CONSTRAINTS for `mesh` and refuses what solve() would refuse, naming the file.
+ip::ConstraintMap load_constraints(const std::string& path, const ip::MeshData& mesh) {
+  const ip::ConstraintMap constraints = ip::read_constraints(path, static_cast<int>(mesh.V.rows()));
+  try {
+    ip::validate_constraints(mesh.F, static_cast<int>(mesh.V.rows()), constraints);
+  } catch (const ip::InputError& e) {
+    throw ip::InputError(path + ": " + e.what());
+  }
+  return constraints;
+}
+
 // Where writing `p` lands: the file it names once links are followed (by hand, so that a link
 // to a file not yet written resolves too). Empty when that cannot be worked out.
 fs::path landing(const std::string& p) {
@@ -248,12 +259,7 @@ int cmd_solve(int argc, char** argv) {
   }
 
   const ip::MeshData mesh = load_disk_mesh(mesh_path);
-  const ip::ConstraintMap constraints = ip::read_constraints(constraints_path, static_cast<int>(mesh.V.rows()));
-  try {
-    ip::validate_constraints(mesh.F, static_cast<int>(mesh.V.rows()), constraints);
-  } catch (const ip::InputError& e) {
-    throw ip::InputError(constraints_path + ": " + e.what());
-  }
+  const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh);
 
   // Progress only once a run has lasted a second, and then at most twice a second.
   const auto start = std::chrono::steady_clock::now();
@@ -364,14 +370,10 @@ int cmd_check(int argc, char** argv) {
 
   const ip::MeshData mesh = load_disk_mesh(mesh_path);
   const int n = static_cast<int>(mesh.V.rows());
-  const ip::ConstraintMap constraints = ip::read_constraints(constraints_path, n);
-  // The layout of a vertex of no face is not read (a result's UVs come from face corners), so a
-  // constraint on one could only be judged against a made-up (0, 0); solve refuses it too.
-  const std::vector<bool> in_a_face = ip::vertices_in_faces(mesh.F, n);
-  for (const auto& [v, target] : constraints)
-    if (!in_a_face[v])
-      throw ip::InputError(constraints_path + ": vertex " + std::to_string(v) +
-                           " is constrained but belongs to no face: it is not part of the mesh to lay out");
+  // The constraints solve would refuse are refused here too: e.g. the layout of a vertex of no
+  // face is not read (a result's UVs come from face corners), so a constraint on one could only
+  // be judged against a made-up (0, 0).
+  const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh);
   ip::ReadOptions read_uv;
   read_uv.read_uv = true;
   const ip::MeshData result = ip::read_mesh(result_path, read_uv);
