@@ -91,9 +91,10 @@ struct FlipRemovalOptions {
   int winslow_rounds = 200;  // ε rounds of the Winslow untangling of what is still left (each
                              // up to 50 L-BFGS steps, and it gives up after 15 rounds without a
                              // new low in its fold count); 0 = none. ε shrinks by about 6% a round
-                             // and the last folds go only near ε ~ 0.005: two benchmark failures
-                             // of 10 rounds of 200 steps (patch-30.dense.1, mesh_with_border.dense.1)
-                             // certify after 23 and 41 rounds
+                             // and the last folds go only near ε ~ 0.005 (23 and 41 rounds in
+                             // patch-30.dense.1 and mesh_with_border.dense.1). Against 10 rounds of
+                             // 200 steps, the full benchmark gained 3 cases (those two and
+                             // homer-patch2.dense.2) and lost none
 };
 
 StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, Eigen::MatrixX2d& X,

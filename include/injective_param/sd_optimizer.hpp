@@ -655,11 +655,11 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   Clock::time_point previous_start;
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
     auto t0 = Clock::now();
-    // Time limits are honoured to well within a second: no iteration starts that, taking as long
-    // as the last one, would end past the deadline.
+    // No iteration starts that, taking as long as the last one, would end past the deadline
+    // (the first has no duration to go by: it starts unless the deadline has passed).
     const double last_iteration = iteration > 0 ? sd_detail::seconds_between(previous_start, t0) : 0.0;
     previous_start = t0;
-    if (control.expired() || control.expires_within(last_iteration)) {
+    if (control.expires_within(last_iteration)) {
       stats.stopped_by_time = true;
       break;
     }
