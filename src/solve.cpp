@@ -75,6 +75,17 @@ struct Pipeline {
     return std::move(result);
   }
 
+  // No deadline interrupts an exact verify, and up to four follow the last stop: flip removal's
+  // last count, the check of P alone, the failure's description and the certificate. The stages
+  // therefore stop that much earlier than the user's time limit (timed on P0: the ones that
+  // follow see P, or P ∪ S with its small scaffold, in some other layout).
+  void reserve_time_for_verifying(const Eigen::MatrixX2d& P0) {
+    if (control.deadline == StageControl::Clock::time_point::max()) return;
+    const auto t = StageControl::Clock::now();
+    verify(F, P0);
+    control.deadline -= 4 * (StageControl::Clock::now() - t);
+  }
+
   std::vector<int> constrained_vertices() const {
     std::vector<int> constrained;
     for (const auto& [v, target] : constraints) constrained.push_back(v);
@@ -223,6 +234,7 @@ struct Pipeline {
     StageStats init = initial_layout(V, F, UV, options.init, exact_newton(), control);
     result.initial_energy = symmetric_dirichlet(V, F, UV);
     record(std::move(init));
+    reserve_time_for_verifying(UV);
 
     const std::vector<int> constrained = constrained_vertices();
 

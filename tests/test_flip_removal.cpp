@@ -403,6 +403,21 @@ TEST_CASE("remove_flips honours the deadline and reports progress", "[flip_remov
     CHECK(s.seconds < 1.0);
     CHECK(same_bits(g.X, before));
   }
+  SECTION("no factorization starts that a SCAF iteration's duration says would end past the deadline") {
+    StageControl control;
+    control.deadline = StageControl::Clock::now() + std::chrono::seconds(60);
+    control.step_seconds = 120;
+    const Eigen::MatrixX2d before = g.X;
+    const StageStats s = remove_flips(g.F, rest, g.X, g.fixed, {}, control);
+    CHECK(s.stopped_by_time);
+    CHECK(s.iterations == 0);
+    CHECK(s.flips_after == s.flips_before);
+    CHECK(same_bits(g.X, before));
+    control.step_seconds = 1;  // the same deadline, a short step: it runs
+    const StageStats t = remove_flips(g.F, rest, g.X, g.fixed, {}, control);
+    CHECK_FALSE(t.stopped_by_time);
+    CHECK(t.flips_after == 0);
+  }
   SECTION("progress goes from 0 to 1 under the stage's name") {
     std::vector<double> fractions;
     StageControl control;

@@ -483,6 +483,26 @@ TEST_CASE("a deadline mid-run keeps the best injective layout", "[sd_optimizer]"
   CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
 }
 
+TEST_CASE("a run's first iteration goes by the last iteration of the run before", "[sd_optimizer]") {
+  const MeshData mesh = read_mesh(data_path("bumpy_square.obj"));
+  const Eigen::MatrixX2d tutte = tutte_embedding(mesh.V, mesh.F);
+  Eigen::MatrixX2d UV = tutte;
+  StageControl control;
+  const StageStats first = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {}, {}, control);
+  REQUIRE(first.iterations > 1);
+  CHECK(control.step_seconds > 0);  // left for the next run
+  CHECK(control.step_seconds < first.seconds);
+
+  // A deadline a minute away, and a last iteration said to have taken two: nothing starts.
+  control.deadline = StageControl::Clock::now() + std::chrono::seconds(60);
+  control.step_seconds = 120;
+  UV = tutte;
+  const StageStats second = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {}, {}, control);
+  CHECK(second.stopped_by_time);
+  CHECK(second.iterations == 0);
+  CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
+}
+
 // ---- benchmark (hidden: run with "[.sd_bench]") -------------------------------------------------------
 // For each mesh and method: the default run (iterations, time, per-phase breakdown), then a run
 // without the tolerance stop, timed per iteration, to compare the time each method needs to get

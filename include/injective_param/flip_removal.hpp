@@ -684,7 +684,9 @@ inline StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, 
     return stats;
   };
   if (stats.flips_before == 0) return finish();
-  if (control.expired()) {
+  // The fit's factorization costs about as much as a SCAF iteration on the same mesh, and
+  // cannot be interrupted.
+  if (control.expires_within(control.step_seconds)) {
     stats.stopped_by_time = true;
     return finish();
   }

@@ -43,6 +43,9 @@ struct InitOptions {
   // energy does not depend on it (as the paper found; on 79 benchmark cases: median ratio 1.0000
   // against convergence for both 0 and 5), but 5 was fastest end to end (median -21%).
   int scaf_iterations = 5;
+  // Its stop on a small decrease, finer than step 7's (SdOptions::relative_tolerance): P0 is
+  // where every later stage starts, and which cases end certified is chaotic in it.
+  double relative_tolerance = 1e-5;
 };
 
 inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
@@ -137,6 +140,7 @@ inline StageStats initial_layout(const Eigen::MatrixXd& V, const Eigen::MatrixXi
   stats.energy_before = symmetric_dirichlet(V, F, UV);
   if (options.scaf_iterations != 0) {
     if (options.scaf_iterations > 0) sd.max_iterations = options.scaf_iterations;
+    sd.relative_tolerance = options.relative_tolerance;
     stats = minimize_symmetric_dirichlet(V, F, UV, {}, sd, control);
   } else {
     stats.energy_after = stats.energy_before;

@@ -310,8 +310,9 @@ struct SdProfile {
 struct SdOptions {
   SdMethod method = SdMethod::Hybrid;           // fastest in wall time on the examples ([.sd_bench])
   int max_iterations = 100;                     // SCAF iterations (each rebuilds the scaffold)
-  double relative_tolerance = 1e-5;             // stop when (Φ_old - Φ_new)/Φ_old falls below this
-                                                // (ours: the SCAF paper runs a fixed count)
+  double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old falls below this
+                                                // (ours: the SCAF paper runs a fixed count; 1e-5
+                                                // took 1.4-2x as long for 0.05-0.35% less energy)
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
@@ -656,10 +657,10 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
     auto t0 = Clock::now();
     // No iteration starts that, taking as long as the last one, would end past the deadline
-    // (the first has no duration to go by: it starts unless the deadline has passed).
-    const double last_iteration = iteration > 0 ? sd_detail::seconds_between(previous_start, t0) : 0.0;
+    // (the first goes by the last iteration of the previous run, if any).
+    if (iteration > 0) control.step_seconds = sd_detail::seconds_between(previous_start, t0);
     previous_start = t0;
-    if (control.expires_within(last_iteration)) {
+    if (control.expires_within(control.step_seconds)) {
       stats.stopped_by_time = true;
       break;
     }

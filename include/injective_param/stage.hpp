@@ -4,7 +4,8 @@
 //                 history (energy or flip count) of one stage; solve() collects one per stage.
 //   StageControl  a deadline (Options::time_limit_s) and a progress callback: long loops call
 //                 expired() once per iteration and stop early, returning their best state;
-//                 loops with long iterations ask expires_within(last iteration's seconds).
+//                 loops with long iterations ask expires_within(last iteration's seconds), and
+//                 leave that duration in step_seconds for the next loop's first iteration.
 #pragma once
 
 #include <chrono>
@@ -31,6 +32,11 @@ struct StageControl {
   using Clock = std::chrono::steady_clock;
   Clock::time_point deadline = Clock::time_point::max();
   std::function<void(const std::string& stage, double fraction)> progress;
+  // The duration of the last SCAF iteration, whichever run it was in: the prediction for the
+  // first iteration of the next run (which has no duration of its own to go by) and for flip
+  // removal's factorization, of the same size. Mutable: a measurement the stages pass on, not a
+  // setting (stages see the control as const).
+  mutable double step_seconds = 0;
 
   bool expired() const { return Clock::now() >= deadline; }
   // True when work expected to take `seconds` would end past the deadline (expires_within(0) is
