@@ -83,7 +83,7 @@ struct Options {
                             // against 85, L3 34 against 91). Which folds a case keeps is chaotic
                             // in the path: of the 260 benchmark cases up to 5k vertices, Newton
                             // alone lost 6 that Hybrid certifies and gained 1; both, 1 gained
-  double time_limit_s = 0;     // wall-clock budget for the whole solve; 0 = none
+  double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 = none
   std::function<void(const Progress&)> progress;  // called from the solving thread
 };
 
