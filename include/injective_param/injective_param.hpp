@@ -51,7 +51,7 @@ struct Options {
   RemeshOptions remesh;
   SdOptions sd;  // init, pulls and step 7; the init and the pulls ignore sd.pcg_iterations (exact
                  // Newton steps: which folds a case keeps is chaotic in their path, see solve.cpp);
-                 // the pulls take their step rule from pull_methods
+                 // the init takes its tolerance from init, the pulls their step rule from pull_methods
   int max_remesh_rounds = 10;  // remesh + flip-removal rounds before giving up (paper: 10)
   int remesh_stall_rounds = 1;  // ... or after this many rounds in a row without fewer flips (0 =
                                 // never): of 317 certified benchmark cases one reached its success
