@@ -311,8 +311,10 @@ struct SdOptions {
   SdMethod method = SdMethod::Hybrid;           // fastest in wall time on the examples ([.sd_bench])
   int max_iterations = 100;                     // SCAF iterations (each rebuilds the scaffold)
   double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old falls below this
-                                                // (ours: the SCAF paper runs a fixed count; 1e-5
-                                                // took 1.4-2x as long for 0.05-0.35% less energy)
+                                                // (ours: the SCAF paper runs a fixed count). Against
+                                                // 1e-5, on the 320 cases the benchmark certified:
+                                                // step 7 -31% time, energy median +0.07%, but 9
+                                                // above +1% (max +7%: one small step stops it early)
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
