@@ -314,7 +314,8 @@ struct SdOptions {
                                                 // (ours: the SCAF paper runs a fixed count). Against
                                                 // 1e-5, on the 320 cases the benchmark certified:
                                                 // step 7 -31% time, energy median +0.07%, but 9
-                                                // above +1% (max +7%: one small step stops it early)
+                                                // above +1% (max +7%); stopping only after 3-5 small
+                                                // steps in a row recovered 3 of those 9
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
