@@ -76,6 +76,25 @@ expect 1 "^error: .*cw.txt: .*face 0.*clockwise" -- "$CLI" check "$EX/saddle.obj
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
 expect 1 "^error: .*--time-limit" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit -3
+expect 1 "^error: .*--sd-tolerance must not be negative" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --sd-tolerance -1e-5
+expect 1 "^error: .*--sd-iterations expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --sd-iterations 2.5
+# Step 7's options reach step 7: no iteration with --sd-iterations 0, at most 2 with 2 (and no
+# higher energy), more than by default without a tolerance; every result still certified.
+for run in "z:--sd-iterations 0" "two:--sd-iterations 2" "long:--sd-tolerance 0 --sd-iterations 300"; do
+  # shellcheck disable=SC2086
+  expect 0 "^success: certified" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/${run%%:*}.obj" --report "$TMP/${run%%:*}.json" ${run#*:}
+done
+expect 0 "^ok$" -- python3 - "$TMP" <<'PY'
+import json, sys
+def step7(name):
+    r = json.load(open(f"{sys.argv[1]}/{name}.json"))
+    return r["stages"][-1]["stage"], r["stages"][-1]["iterations"], r["energy"]
+(s0, i0, e0), (s2, i2, e2), (sd, idef, edef), (sl, il, el) = map(step7, ["z", "two", "s", "long"])
+assert {s0, s2, sd, sl} == {"sd_optimizer"}, (s0, s2, sd, sl)
+assert i0 == 0 and 0 < i2 <= 2 and e2 < e0, (i0, i2, e0, e2)
+assert il > idef and el < e0, (il, idef, el, e0)
+print("ok")
+PY
 # One file under two spellings is still one file; an output that cannot be written is refused
 # before the solve, not after it; a repeated option is an error, not "the last one wins".
 expect 1 "^error: .*same file, given for two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/./a.obj"

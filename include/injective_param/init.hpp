@@ -39,7 +39,8 @@ struct TutteOptions {
 
 struct InitOptions {
   TutteOptions tutte;
-  // Free-boundary SCAF iterations after Tutte: -1 = to convergence, 0 = Tutte only. The final
+  // Free-boundary SCAF iterations after Tutte: -1 = to convergence (relative_tolerance, at most
+  // 1000 iterations, whatever SdOptions::max_iterations says), 0 = Tutte only. The final
   // energy does not depend on it (as the paper found; on 79 benchmark cases: median ratio 1.0000
   // against convergence for both 0 and 5), but 5 was fastest end to end (median -21%).
   int scaf_iterations = 5;
@@ -139,7 +140,7 @@ inline StageStats initial_layout(const Eigen::MatrixXd& V, const Eigen::MatrixXi
   StageStats stats;
   stats.energy_before = symmetric_dirichlet(V, F, UV);
   if (options.scaf_iterations != 0) {
-    if (options.scaf_iterations > 0) sd.max_iterations = options.scaf_iterations;
+    sd.max_iterations = options.scaf_iterations > 0 ? options.scaf_iterations : 1000;
     sd.relative_tolerance = options.relative_tolerance;
     stats = minimize_symmetric_dirichlet(V, F, UV, {}, sd, control);
   } else {

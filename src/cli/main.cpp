@@ -51,7 +51,8 @@ const char* kMainHelp =
 
 const char* kSolveHelp =
     "usage: injective-param solve MESH CONSTRAINTS -o OUT.obj [--report OUT.json] [--svg OUT.svg]\n"
-    "                             [--time-limit S] [--init-iterations K] [--quiet]\n"
+    "                             [--time-limit S] [--init-iterations K] [--sd-tolerance T]\n"
+    "                             [--sd-iterations N] [--quiet]\n"
     "\n"
     "Computes a globally injective layout of the disk MESH (OBJ, OFF or PLY) in which every vertex\n"
     "listed in CONSTRAINTS (lines 'vertex u v', 0-based file order) sits exactly at its target,\n"
@@ -64,7 +65,11 @@ const char* kSolveHelp =
     "  --svg OUT.svg          picture of the layout (flipped triangles in red, targets circled)\n"
     "  --time-limit S         stop after S seconds with the best layout so far (default: none)\n"
     "  --init-iterations K    SCAF iterations of the initial layout (default 5): -1 to\n"
-    "                         convergence, 0 = Tutte only\n"
+    "                         convergence (at most 1000), 0 = Tutte only\n"
+    "  --sd-tolerance T       the final distortion descent stops at the first iteration that\n"
+    "                         lowers the energy by less than T, relative (default 1e-4); a\n"
+    "                         smaller T often finds a lower energy after a plateau, slower\n"
+    "  --sd-iterations N      at most N iterations of that descent (default 100; 0 = none)\n"
     "  --quiet                no progress on stderr\n";
 
 const char* kInfoHelp =
@@ -234,7 +239,8 @@ int parse_int(const std::string& option, const std::string& text) {
 }
 
 int cmd_solve(int argc, char** argv) {
-  const Args args = parse_args(argc, argv, 2, {"--output", "--report", "--svg", "--time-limit", "--init-iterations"},
+  const Args args = parse_args(argc, argv, 2, {"--output", "--report", "--svg", "--time-limit", "--init-iterations",
+                                                "--sd-tolerance", "--sd-iterations"},
                                {"--help", "--quiet"}, {{"-o", "--output"}, {"-h", "--help"}, {"-q", "--quiet"}});
   if (args.has("--help")) return std::cout << kSolveHelp, kExitSuccess;
   if (args.positional.size() != 2 || !args.values.count("--output"))
@@ -256,6 +262,14 @@ int cmd_solve(int argc, char** argv) {
   if (args.values.count("--init-iterations")) {
     options.init.scaf_iterations = parse_int("--init-iterations", args.values.at("--init-iterations"));
     if (options.init.scaf_iterations < -1) throw UsageError("--init-iterations must be -1 or more");
+  }
+  if (args.values.count("--sd-tolerance")) {
+    options.sd.relative_tolerance = parse_number("--sd-tolerance", args.values.at("--sd-tolerance"));
+    if (!(options.sd.relative_tolerance >= 0)) throw UsageError("--sd-tolerance must not be negative");
+  }
+  if (args.values.count("--sd-iterations")) {
+    options.sd.max_iterations = parse_int("--sd-iterations", args.values.at("--sd-iterations"));
+    if (options.sd.max_iterations < 0) throw UsageError("--sd-iterations must not be negative");
   }
 
   const ip::MeshData mesh = load_disk_mesh(mesh_path);
