@@ -15,7 +15,8 @@ namespace injective_param::detail {
 
 namespace {
 
-// One CHOLMOD workspace, configured for a sequential simplicial LLᵀ (see the header for why).
+// One CHOLMOD workspace, configured for LLᵀ, simplicial unless a factorization is large (see the
+// header for why).
 struct Common {
   cholmod_common c;
   Common() {
@@ -49,7 +50,9 @@ cholmod_sparse lower_view(const Eigen::SparseMatrix<double>& A) {
 }  // namespace
 
 struct SparseCholesky::Impl {
+  explicit Impl(double supernodal_above) : supernodal_above(supernodal_above) {}
   Common common;
+  double supernodal_above;        // flops above which the factor is supernodal
   cholmod_factor* factor = nullptr;
   std::vector<int> outer, inner;  // pattern of the last analysed matrix
   std::vector<int> ordering;      // the ordering it was analysed with (empty: CHOLMOD's choice)
@@ -74,7 +77,8 @@ struct SparseCholesky::Impl {
   }
 };
 
-SparseCholesky::SparseCholesky() : impl_(std::make_unique<Impl>()) {}
+SparseCholesky::SparseCholesky(double supernodal_above_flops)
+    : impl_(std::make_unique<Impl>(supernodal_above_flops)) {}
 SparseCholesky::~SparseCholesky() = default;
 SparseCholesky::SparseCholesky(SparseCholesky&&) noexcept = default;
 SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
@@ -118,6 +122,21 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
     }
     d.common.throw_on_error("analysis");
     if (!d.factor) throw std::runtime_error("CHOLMOD analysis returned no factor");
+    if (c.fl > d.supernodal_above) {
+      // The same elimination order again (the simplicial analysis's final, postordered one),
+      // analysed for the supernodal factorization: no new ordering is computed.
+      std::vector<int> perm(static_cast<const int*>(d.factor->Perm),
+                            static_cast<const int*>(d.factor->Perm) + d.factor->n);
+      d.release();
+      c.nmethods = 1;
+      c.method[0].ordering = CHOLMOD_GIVEN;
+      c.postorder = 1;
+      c.supernodal = CHOLMOD_SUPERNODAL;
+      d.factor = cholmod_analyze_p(&view, perm.data(), nullptr, 0, &c);
+      c.supernodal = CHOLMOD_SIMPLICIAL;
+      d.common.throw_on_error("supernodal analysis");
+      if (!d.factor) throw std::runtime_error("CHOLMOD analysis returned no factor");
+    }
     d.flops = c.fl;
     d.outer.assign(A->outerIndexPtr(), A->outerIndexPtr() + A->cols() + 1);
     d.inner.assign(A->innerIndexPtr(), A->innerIndexPtr() + A->nonZeros());
@@ -131,11 +150,25 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
   if (c.status != CHOLMOD_OK || d.factor->minor != d.factor->n) return false;
   // CHOLMOD stops at a pivot <= 0 but lets a NaN pivot through (NaN <= 0 is false): a NaN or
   // infinite entry anywhere in row i of L reaches L(i,i), so finite positive diagonal entries
-  // (the head of each column of a simplicial factor) certify the whole factor.
-  const auto* p = static_cast<const int*>(d.factor->p);
+  // certify the whole factor.
   const auto* x = static_cast<const double*>(d.factor->x);
-  for (std::size_t j = 0; j < d.factor->n; ++j)
-    if (!std::isfinite(x[p[j]]) || !(x[p[j]] > 0)) return false;
+  auto positive = [](double pivot) { return std::isfinite(pivot) && pivot > 0; };
+  if (d.factor->is_super) {
+    // Supernode s holds columns super[s] .. super[s+1]-1 as one dense column-major block of
+    // pi[s+1] - pi[s] rows starting at px[s], its own columns' rows first.
+    const auto* super = static_cast<const int*>(d.factor->super);
+    const auto* pi = static_cast<const int*>(d.factor->pi);
+    const auto* px = static_cast<const int*>(d.factor->px);
+    for (std::size_t s = 0; s < d.factor->nsuper; ++s) {
+      const int rows = pi[s + 1] - pi[s];
+      for (int k = 0; k < super[s + 1] - super[s]; ++k)
+        if (!positive(x[px[s] + static_cast<std::ptrdiff_t>(k) * rows + k])) return false;
+    }
+  } else {
+    const auto* p = static_cast<const int*>(d.factor->p);  // each column starts with its diagonal
+    for (std::size_t j = 0; j < d.factor->n; ++j)
+      if (!positive(x[p[j]])) return false;
+  }
   d.factored = true;
   return true;
 }
@@ -161,6 +194,7 @@ Eigen::MatrixXd SparseCholesky::solve(const Eigen::Ref<const Eigen::MatrixXd>& B
 }
 
 int SparseCholesky::analyses() const { return impl_->analyses; }
+bool SparseCholesky::supernodal() const { return impl_->factor && impl_->factor->is_super; }
 double SparseCholesky::flops() const { return impl_->flops; }
 
 std::vector<int> SparseCholesky::nested_dissection(const Eigen::SparseMatrix<double>& pattern) {

@@ -152,3 +152,40 @@ TEST_CASE("SparseCholesky: a given nested-dissection order solves the same syste
   std::vector<int> short_order(order.begin(), order.end() - 1);
   CHECK_THROWS_AS(given.factorize(A, 0.0, &short_order), std::invalid_argument);
 }
+
+TEST_CASE("SparseCholesky goes supernodal above its flop bound: same solution, same refusals",
+          "[sparse_cholesky]") {
+  const Eigen::SparseMatrix<double> A = grid_laplacian(40, 1e-2, true);
+  const Eigen::SparseMatrix<double> full = grid_laplacian(40, 1e-2, false);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
+  const std::vector<int> order = SparseCholesky::nested_dissection(A);
+  SparseCholesky simplicial, supernodal(0.0);  // every factorization counts more than 0 flops
+  for (const std::vector<int>* given : {static_cast<const std::vector<int>*>(nullptr), &order}) {
+    REQUIRE(simplicial.factorize(A, 0.0, given));
+    REQUIRE(supernodal.factorize(A, 0.0, given));
+    CHECK_FALSE(simplicial.supernodal());
+    CHECK(supernodal.supernodal());
+    const Eigen::VectorXd x = supernodal.solve(b);
+    CHECK((full * x - b).norm() <= 1e-10 * b.norm());
+    CHECK((x - simplicial.solve(b)).norm() <= 1e-10 * x.norm());
+    CHECK(supernodal.flops() == Approx(simplicial.flops()).epsilon(0.5));  // one order, one fill
+  }
+  CHECK(supernodal.analyses() == 2);
+
+  // Not positive definite (singular, then indefinite), or a NaN: refused, then a shift is accepted.
+  for (const double d : {-1e-2, -0.5}) {
+    Eigen::SparseMatrix<double> M = A;
+    M.diagonal().array() += d;
+    SparseCholesky cholesky(0.0);
+    CHECK_FALSE(cholesky.factorize(M));
+    CHECK_FALSE(cholesky.ok());
+    REQUIRE(cholesky.factorize(M, 1.0));
+    CHECK(cholesky.supernodal());
+  }
+  for (const int at : {0, 800, 1599}) {  // first, middle and last column: other supernodes
+    Eigen::SparseMatrix<double> nan = A;
+    nan.coeffRef(at, at) = std::numeric_limits<double>::quiet_NaN();
+    SparseCholesky cholesky(0.0);
+    CHECK_FALSE(cholesky.factorize(nan));
+  }
+}

@@ -17,6 +17,8 @@
 //                          <= 0 or NaN) or CHOLMOD fails; then ok() is false and solve() throws.
 //   X = cholesky.solve(B)  (A + shift·I)⁻¹ B for a dense B with any number of columns.
 //   cholesky.analyses()    how many symbolic analyses were done (for tests and profiling).
+//   cholesky.supernodal()  the current factor is supernodal: its analysis counted more than
+//                          supernodal_above_flops (constructor; 1e9 by default, see below).
 //   cholesky.flops()       floating-point operations of one factorization, as last analysed.
 //   perm = SparseCholesky::nested_dissection(P)   a fill-reducing elimination order for the
 //                          symmetric pattern P (lower triangle read): CHOLMOD's nested dissection
@@ -24,11 +26,15 @@
 //                          analyses, but on 2D meshes its fill grows far slower than AMD's: at
 //                          144k unknowns it halves the factorization time.
 //
-// Why CHOLMOD, and why simplicial: its simplicial numeric factorization is as fast as Eigen's
-// SimplicialLLT (measured at 36k and 144k unknowns: within 5%), but it takes a given elimination
-// order and has nested dissection, which at 144k unknowns halves the factorization's cost against
-// AMD. CHOLMOD's supernodal LLᵀ gained nothing here, with Debian's reference BLAS or with
-// OpenBLAS: 2D-mesh supernodes are too small for the dense kernels.
+// Why CHOLMOD: its simplicial numeric factorization is as fast as Eigen's SimplicialLLT
+// (measured at 36k and 144k unknowns: within 5%), but it takes a given elimination order and has
+// nested dissection, which at 144k unknowns halves the factorization's cost against AMD.
+// Why simplicial, and supernodal above 1e9 flops: the supernodal factorization works on dense
+// column blocks through BLAS, which pays only once the blocks are large. Measured with the SD
+// optimizer's pattern in nested-dissection order (2 unknowns per vertex), simplicial against
+// supernodal with Debian's serial OpenBLAS: 26k vertices (2.5e8 flops) 0.10 s against 0.15 s,
+// 38k (4.4e8) 0.17 against 0.23, 72k (2.2e9) 0.87 against 0.62, 288k (1.9e10) 12.0 against 2.7.
+// With the reference BLAS, supernodal is slower up to 72k (1.03 s) and gains less at 288k (7.4 s).
 // Why LLᵀ rather than LDLᵀ: LLᵀ fails on any pivot <= 0, so "factorize succeeded" means
 // "positive definite" (an LDLᵀ accepts negative pivots and fails only on zero ones).
 // Why compiled (src/sparse_cholesky.cpp, behind a pointer): cholmod.h stays out of every public
@@ -36,8 +42,10 @@
 // against it.
 //
 // Determinism: the ordering (AMD, METIS or nested dissection, seeded deterministically) depends
-// only on the pattern, and the simplicial factorization and solves are CHOLMOD's own sequential loops (no
-// BLAS, no OpenMP), so the bits depend neither on the thread count nor on the BLAS installed.
+// only on the pattern. The simplicial factorization and solves are CHOLMOD's own sequential
+// loops (no BLAS, no OpenMP): their bits depend neither on the thread count nor on the BLAS
+// installed. A supernodal factor's bits depend on the BLAS library, and on its thread count if
+// it is a threaded one (scripts/install-deps.sh installs OpenBLAS's serial build).
 
 #pragma once
 
@@ -51,7 +59,7 @@ namespace injective_param::detail {
 
 class SparseCholesky {
  public:
-  SparseCholesky();
+  explicit SparseCholesky(double supernodal_above_flops = 1e9);
   ~SparseCholesky();
   SparseCholesky(SparseCholesky&&) noexcept;
   SparseCholesky& operator=(SparseCholesky&&) noexcept;
@@ -63,6 +71,7 @@ class SparseCholesky {
   bool ok() const;
   Eigen::MatrixXd solve(const Eigen::Ref<const Eigen::MatrixXd>& B) const;
   int analyses() const;
+  bool supernodal() const;
   double flops() const;
   static std::vector<int> nested_dissection(const Eigen::SparseMatrix<double>& pattern);
 
