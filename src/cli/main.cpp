@@ -19,6 +19,8 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <climits>
+#include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -410,6 +412,14 @@ int cmd_check(int argc, char** argv) {
 int main(int argc, char** argv) {
   // A reader that goes away (`... --report /dev/stdout | head`) is a write error with a message.
   std::signal(SIGPIPE, SIG_IGN);
+  // Every SCAF iteration allocates its Hessian, triplets and Cholesky factor anew, hundreds of MB
+  // on large meshes. glibc gives blocks above 32 MB their own mapping and unmaps them when freed,
+  // so each iteration page-faults its memory in again: at 72k vertices that was a third of the
+  // run (99 s against 68 s, for a peak RSS of 327 against 427 MB). From the heap, and kept there.
+#ifdef __GLIBC__
+  mallopt(M_MMAP_MAX, 0);
+  mallopt(M_TRIM_THRESHOLD, INT_MAX);
+#endif
   const std::map<std::string, std::function<int(int, char**)>> commands = {
       {"solve", cmd_solve}, {"info", cmd_info}, {"tutte", cmd_tutte}, {"check", cmd_check}};
   if (argc < 2) {
