@@ -168,21 +168,24 @@ TEST_CASE("SparseCholesky goes supernodal above its flop bound: same solution, s
     const Eigen::VectorXd x = supernodal.solve(b);
     CHECK((full * x - b).norm() <= 1e-10 * b.norm());
     CHECK((x - simplicial.solve(b)).norm() <= 1e-10 * x.norm());
-    CHECK(supernodal.flops() == Approx(simplicial.flops()).epsilon(0.5));  // one order, one fill
+    CHECK(supernodal.flops() == simplicial.flops());  // the same order again, so the same fill
   }
   CHECK(supernodal.analyses() == 2);
 
   // Not positive definite (singular, then indefinite), or a NaN: refused, then a shift is accepted.
-  for (const double d : {-1e-2, -0.5}) {
-    Eigen::SparseMatrix<double> M = A;
-    M.diagonal().array() += d;
+  // Singular exactly, whatever the BLAS's rounding: row and column 800 are empty, so that pivot is 0.
+  Eigen::SparseMatrix<double> singular = A;
+  singular.prune([](Eigen::Index i, Eigen::Index j, double) { return i != 800 && j != 800; });
+  Eigen::SparseMatrix<double> indefinite = A;
+  indefinite.diagonal().array() -= 0.5;
+  for (const Eigen::SparseMatrix<double>* M : {&singular, &indefinite}) {
     SparseCholesky cholesky(0.0);
-    CHECK_FALSE(cholesky.factorize(M));
+    CHECK_FALSE(cholesky.factorize(*M));
     CHECK_FALSE(cholesky.ok());
-    REQUIRE(cholesky.factorize(M, 1.0));
+    REQUIRE(cholesky.factorize(*M, 1.0));
     CHECK(cholesky.supernodal());
   }
-  for (const int at : {0, 800, 1599}) {  // first, middle and last column: other supernodes
+  for (const int at : {0, 800, 1599}) {  // three columns, so NaNs in several supernodes
     Eigen::SparseMatrix<double> nan = A;
     nan.coeffRef(at, at) = std::numeric_limits<double>::quiet_NaN();
     SparseCholesky cholesky(0.0);

@@ -20,9 +20,11 @@
 
 #include <fcntl.h>
 #include <climits>
-#include <malloc.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 namespace ip = injective_param;
 namespace fs = std::filesystem;
@@ -70,7 +72,8 @@ const char* kSolveHelp =
     "                         convergence (at most 1000), 0 = Tutte only\n"
     "  --sd-tolerance T       the final distortion descent stops at the first iteration that\n"
     "                         lowers the energy by less than T, relative (default 1e-4); a\n"
-    "                         smaller T often finds a lower energy after a plateau, slower\n"
+    "                         smaller T often finds a lower energy after a plateau, slower;\n"
+    "                         0 stops only when no step lowers the energy, or after N\n"
     "  --sd-iterations N      at most N iterations of that descent (default 100; 0 = none)\n"
     "  --quiet                no progress on stderr\n";
 
@@ -415,7 +418,7 @@ int main(int argc, char** argv) {
   // Every SCAF iteration allocates its Hessian, triplets and Cholesky factor anew, hundreds of MB
   // on large meshes. glibc gives blocks above 32 MB their own mapping and unmaps them when freed,
   // so each iteration page-faults its memory in again: at 72k vertices that was a third of the
-  // run (99 s against 68 s, for a peak RSS of 327 against 427 MB). From the heap, and kept there.
+  // run (99 s against 71 s, for a peak RSS of 327 against 411 MB). From the heap, and kept there.
 #ifdef __GLIBC__
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, INT_MAX);

@@ -44,8 +44,9 @@
 // Determinism: the ordering (AMD, METIS or nested dissection, seeded deterministically) depends
 // only on the pattern. The simplicial factorization and solves are CHOLMOD's own sequential
 // loops (no BLAS, no OpenMP): their bits depend neither on the thread count nor on the BLAS
-// installed. A supernodal factor's bits depend on the BLAS library, and on its thread count if
-// it is a threaded one (scripts/install-deps.sh installs OpenBLAS's serial build).
+// installed. A supernodal factor's bits depend on the BLAS library, on the CPU (OpenBLAS picks
+// its kernels at run time), and on the BLAS's thread count if it is a threaded build
+// (scripts/install-deps.sh installs OpenBLAS's serial build).
 
 #pragma once
 
