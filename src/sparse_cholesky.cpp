@@ -109,33 +109,32 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
   cholmod_sparse view = lower_view(*A);
   cholmod_common& c = d.common.c;
   if (!d.same_analysis(*A, ordering)) {
-    d.release();
-    if (ordering) {
-      c.nmethods = 1;
-      c.method[0].ordering = CHOLMOD_GIVEN;
-      c.postorder = 1;
-      std::vector<int> perm = *ordering;  // CHOLMOD's interface is not const-correct
-      d.factor = cholmod_analyze_p(&view, perm.data(), nullptr, 0, &c);
-    } else {
-      c.nmethods = 0;  // CHOLMOD's default: AMD, and METIS when AMD's fill is poor
-      d.factor = cholmod_analyze(&view, &c);
-    }
-    d.common.throw_on_error("analysis");
-    if (!d.factor) throw std::runtime_error("CHOLMOD analysis returned no factor");
+    // One symbolic analysis, in the elimination order `perm` (CHOLMOD's choice when null: AMD,
+    // and METIS when AMD's fill is poor), for a simplicial or a supernodal factor.
+    auto analyze = [&](std::vector<int>* perm, int mode) {
+      d.release();
+      c.supernodal = mode;
+      if (perm) {
+        c.nmethods = 1;
+        c.method[0].ordering = CHOLMOD_GIVEN;
+        c.postorder = 1;
+        d.factor = cholmod_analyze_p(&view, perm->data(), nullptr, 0, &c);
+      } else {
+        c.nmethods = 0;
+        d.factor = cholmod_analyze(&view, &c);
+      }
+      c.supernodal = CHOLMOD_SIMPLICIAL;
+      d.common.throw_on_error("analysis");
+      if (!d.factor) throw std::runtime_error("CHOLMOD analysis returned no factor");
+    };
+    std::vector<int> perm = ordering ? *ordering : std::vector<int>{};  // CHOLMOD is not const-correct
+    analyze(ordering ? &perm : nullptr, CHOLMOD_SIMPLICIAL);
     if (c.fl > d.supernodal_above) {
       // The same elimination order again (the simplicial analysis's final, postordered one),
       // analysed for the supernodal factorization: no new ordering is computed.
-      std::vector<int> perm(static_cast<const int*>(d.factor->Perm),
-                            static_cast<const int*>(d.factor->Perm) + d.factor->n);
-      d.release();
-      c.nmethods = 1;
-      c.method[0].ordering = CHOLMOD_GIVEN;
-      c.postorder = 1;
-      c.supernodal = CHOLMOD_SUPERNODAL;
-      d.factor = cholmod_analyze_p(&view, perm.data(), nullptr, 0, &c);
-      c.supernodal = CHOLMOD_SIMPLICIAL;
-      d.common.throw_on_error("supernodal analysis");
-      if (!d.factor) throw std::runtime_error("CHOLMOD analysis returned no factor");
+      const auto* final_order = static_cast<const int*>(d.factor->Perm);
+      perm.assign(final_order, final_order + d.factor->n);
+      analyze(&perm, CHOLMOD_SUPERNODAL);
     }
     d.flops = c.fl;
     d.outer.assign(A->outerIndexPtr(), A->outerIndexPtr() + A->cols() + 1);

@@ -78,8 +78,8 @@ expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.co
 expect 1 "^error: .*--time-limit" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit -3
 expect 1 "^error: .*--sd-tolerance must not be negative" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --sd-tolerance -1e-5
 expect 1 "^error: .*--sd-iterations expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --sd-iterations 2.5
-# Step 7's options reach step 7: no iteration with --sd-iterations 0, at most 2 with 2 (and no
-# higher energy), more than by default without a tolerance; every result still certified.
+# Step 7's options reach step 7: no iteration with --sd-iterations 0, at most 2 with 2 (and a
+# lower energy), more than by default without a tolerance; every result still certified.
 for run in "z:--sd-iterations 0" "two:--sd-iterations 2" "long:--sd-tolerance 0 --sd-iterations 300"; do
   # shellcheck disable=SC2086
   expect 0 "^success: certified" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/${run%%:*}.obj" --report "$TMP/${run%%:*}.json" ${run#*:}

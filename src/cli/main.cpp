@@ -7,6 +7,7 @@
 #include <array>
 #include <chrono>
 #include <cerrno>
+#include <climits>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -19,7 +20,6 @@
 #include <vector>
 
 #include <fcntl.h>
-#include <climits>
 #include <sys/stat.h>
 #include <unistd.h>
 #ifdef __GLIBC__
