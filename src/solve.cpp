@@ -147,8 +147,10 @@ struct Pipeline {
   // SD options for P0 and the pulls. Which folds a case ends with is chaotic in the path to it,
   // and the inexact Newton steps of SdOptions::pcg_iterations change that path: with them in the
   // pulls too, 5 of the 260 benchmark cases up to 5k vertices were lost and none gained (for a
-  // third less pull time); in the init alone, 4 lost. Step 7 starts from a certified layout and
-  // only lowers the energy, so it keeps them.
+  // third less pull time); in the init alone, 4 lost. At scale they do not even save time: a pull
+  // re-weights its objective every iteration and CG on the old factor seldom converges (scaling
+  // L4, 72k vertices: pull 38 s against 33, the same 36 iterations). Step 7 starts from a
+  // certified layout and only lowers the energy, so it keeps them.
   SdOptions exact_newton() const {
     SdOptions sd = options.sd;
     sd.pcg_iterations = 0;
@@ -200,6 +202,10 @@ struct Pipeline {
   // targets (pull_to_targets) drags them there through injective layouts only, by way of the
   // waypoints `goals`, each held loosely (a twentieth of an edge); the remaining distance is then
   // closed exactly and the few flips that makes are removed as in steps 5–6.
+  // Only the constrained vertices are pulled. Pulling every vertex as well, toward P plus the
+  // biharmonic extension of the displacements (weight 0.1–10 times a constrained vertex's, spread
+  // over all), stalls the straight pulls on that extension's folds, and only later routes certify:
+  // scaling L2 20–24 s against 2.3, L3 200–290 s against 15.
   int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, SdMethod method,
                      double strength, const std::vector<ConstraintMap>& goals, Eigen::MatrixX2d& W, Scaffold& S,
                      Eigen::MatrixXi& union_F, RestShape& rest) {
@@ -263,6 +269,12 @@ struct Pipeline {
     record(std::move(scaffold));
 
     // 4. move the constrained vertices onto their targets: this is what creates the flips.
+    // A jump, not a smooth move. Moving all of P ∪ S by the biharmonic extension of the
+    // displacements (a response of fixed width in the plane, whatever the resolution) folds whole
+    // regions where neighbouring displacements cross: on the scaling set 709, 2896 and 11850 flips
+    // at L1–L3 against 35 or 36, and 3, 4 and 5 left after flip removal against 0, 6 and 23. Moving
+    // in 4–10 increments, with flip removal (and 3–5 SD iterations) after each, stalls at L2 and
+    // L3 after 50–60% of the way (at L2 with one constrained vertex's fan folded).
     t = StageControl::Clock::now();
     const Eigen::MatrixX2d P_fitted = UV;
     move_onto_targets(W);

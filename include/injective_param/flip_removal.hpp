@@ -602,7 +602,11 @@ inline std::pair<double, double> minimize_winslow(const WinslowEnergy& energy, E
 inline int untangle_winslow(const Eigen::MatrixXi& F, const LeastSquaresFit& fit, const RestShape& rest,
                             const std::vector<double>& scale, Eigen::MatrixX2d& X, int rounds,
                             const StageControl& control) {
-  constexpr int rings = 8;               // far enough for a fold's unfolding to spread out
+  constexpr int rings = 8;               // far enough for a fold's unfolding to spread out; all
+                                         // of P ∪ S instead (and patience 40) certified 1 of the
+                                         // benchmark's 17 not-certified cases (which 16 rings, or
+                                         // patience 40 alone, certify too: chaotic) and made the
+                                         // others fail two to three times as slowly
   constexpr int lbfgs_iterations = 50;   // per ε: many short rounds beat few long ones, since
                                          // the folds go as ε falls, not as one ε converges
   int best_count = count_nonpositive_triangles(F, X);
