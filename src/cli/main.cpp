@@ -1,5 +1,6 @@
-// injective-param — command-line front end. Exit codes: 0 success, 1 bad input or usage,
-// 2 ran but the layout is not certified (not injective or a constraint is not met).
+// injective-param — command-line front end. Exit codes: 0 success, 1 bad input or usage (or out
+// of memory), 2 ran but the layout is not certified (not injective or a constraint is not met),
+// 3 internal error.
 #include <injective_param/injective_param.hpp>
 #include <injective_param/report.hpp>
 
@@ -19,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -51,7 +53,8 @@ const char* kMainHelp =
     "  check MESH CONSTRAINTS RESULT.obj      exact certificate of a layout\n"
     "\n"
     "Run 'injective-param <command> --help' for a command's options.\n"
-    "Exit codes: 0 success, 1 bad input, 2 layout not certified.\n";
+    "Exit codes: 0 success, 1 bad input (or out of memory), 2 layout not certified, 3 internal error.\n"
+    "'injective-param --version' prints the version.\n";
 
 const char* kSolveHelp =
     "usage: injective-param solve MESH CONSTRAINTS -o OUT.obj [--report OUT.json] [--svg OUT.svg]\n"
@@ -75,7 +78,7 @@ const char* kSolveHelp =
     "                         smaller T often finds a lower energy after a plateau, slower;\n"
     "                         0 stops only when no step lowers the energy, or after N\n"
     "  --sd-iterations N      at most N iterations of that descent (default 100; 0 = none)\n"
-    "  --quiet                no progress on stderr\n";
+    "  --quiet                no progress on stderr and no summary on stdout\n";
 
 const char* kInfoHelp =
     "usage: injective-param info MESH\n"
@@ -423,6 +426,14 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, INT_MAX);
 #endif
+  // CHOLMOD's supernodal factorization (above about 50k vertices) runs on the BLAS. A threaded
+  // OpenBLAS (libopenblas0-pthread, which Debian prefers to the serial one when both are
+  // installed) gives other bits for another thread count: at 72k vertices, 1 and 2 threads gave
+  // two different layouts. One thread, then, whatever OPENBLAS_NUM_THREADS says; with any other
+  // BLAS the symbol is not there and nothing changes.
+  using SetThreads = void (*)(int);
+  if (auto set_threads = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    set_threads(1);
   const std::map<std::string, std::function<int(int, char**)>> commands = {
       {"solve", cmd_solve}, {"info", cmd_info}, {"tutte", cmd_tutte}, {"check", cmd_check}};
   if (argc < 2) {

@@ -46,7 +46,8 @@
 // loops (no BLAS, no OpenMP): their bits depend neither on the thread count nor on the BLAS
 // installed. A supernodal factor's bits depend on the BLAS library, on the CPU (OpenBLAS picks
 // its kernels at run time), and on the BLAS's thread count if it is a threaded build
-// (scripts/install-deps.sh installs OpenBLAS's serial build).
+// (scripts/install-deps.sh installs OpenBLAS's serial build; the CLI sets a threaded OpenBLAS to
+// one thread, see src/cli/main.cpp).
 
 #pragma once
 
