@@ -1,4 +1,4 @@
-// solve(): the pipeline of DESIGN.md, step by step.
+// solve(): the pipeline (the table in README.md), step by step.
 #include <injective_param/injective_param.hpp>
 #include <injective_param/pull_path.hpp>
 

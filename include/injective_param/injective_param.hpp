@@ -7,7 +7,7 @@
 //   result = solve(V, F, b, bc, options)      libigl-style: V n×3, F m×3, b k constrained vertex
 //                    ids, bc k×2 targets (row j for vertex b(j)).
 //
-// The pipeline (DESIGN.md): 1 init (Tutte + SCAF), 2 similarity_fit, 3 scaffold, 4 move the
+// The pipeline (the table in README.md): 1 init (Tutte + SCAF), 2 similarity_fit, 3 scaffold, 4 move the
 // constrained vertices onto their targets, 5 flip_removal on P ∪ S, 6 remesh the scaffold and
 // go back to 5 while flips remain, 7 sd_optimizer. If flips still remain after 6 (a constrained
 // vertex dragged many rings away), 5' restarts from the fitted P0 and pulls the constrained

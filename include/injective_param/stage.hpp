@@ -40,7 +40,7 @@ struct StageControl {
 
   bool expired() const { return Clock::now() >= deadline; }
   // True when work expected to take `seconds` would end past the deadline (expires_within(0) is
-  // expired()): a loop whose steps are long (a SCAF iteration at 288k vertices takes 15–20 s)
+  // expired()): a loop whose steps are long (a SCAF iteration at 288k vertices takes 4–6 s)
   // asks this with its last step's duration, so that it stops before the deadline, not after.
   bool expires_within(double seconds) const {
     return std::chrono::duration<double>(deadline - Clock::now()).count() <= seconds;
