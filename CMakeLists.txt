@@ -46,7 +46,7 @@ target_compile_definitions(injective_param PUBLIC _USE_MATH_DEFINES)
 # library (exported as $<LINK_ONLY:...>: consumers link them, never compile against them).
 target_link_libraries(injective_param
   PUBLIC Eigen3::Eigen OpenMeshCore
-  PRIVATE CGAL::CGAL injective_param::cholmod)
+  PRIVATE CGAL::CGAL injective_param::cholmod ${CMAKE_DL_LIBS})  # dlsym: src/sparse_cholesky.cpp
 # OpenMesh's VectorT default constructor leaves its storage uninitialized by design, which GCC 12
 # reports from every property push_back; the noise would hide our own warnings.
 set(INJECTIVE_PARAM_WARNINGS -Wall -Wextra -Wno-maybe-uninitialized)
@@ -54,7 +54,7 @@ target_compile_options(injective_param PRIVATE ${INJECTIVE_PARAM_WARNINGS})
 
 if(INJECTIVE_PARAM_BUILD_CLI)
   add_executable(injective-param src/cli/main.cpp)
-  target_link_libraries(injective-param PRIVATE injective_param ${CMAKE_DL_LIBS})  # dlsym: see main()
+  target_link_libraries(injective-param PRIVATE injective_param)
   target_compile_options(injective-param PRIVATE ${INJECTIVE_PARAM_WARNINGS})
 endif()
 

@@ -4,6 +4,8 @@
 
 #include <Eigen/CholmodSupport>
 
+#include <dlfcn.h>
+
 #include <algorithm>
 #include <cmath>
 #include <new>
@@ -38,6 +40,60 @@ struct Common {
     if (c.status < CHOLMOD_OK)
       throw std::runtime_error(std::string("CHOLMOD ") + what + " failed with status " + std::to_string(c.status));
   }
+};
+
+// Runs CHOLMOD's OpenMP loops on one thread while it lives. CHOLMOD 3's supernodal factorization
+// asks for num_threads(CHOLMOD_OMP_NUM_THREADS), fixed at 4 when it was compiled, in thousands of
+// small parallel regions per factorization; OMP_NUM_THREADS cannot lower it. With 4 threads on 2
+// cores, scaling L4 (72k vertices) took 69 s, 17 of them in the kernel (2 million context
+// switches); with OMP_THREAD_LIMIT=1, 50 s; with 2 threads, 48 s: the threads buy nothing worth a
+// thread count that depends on the machine. The bits were the same all three ways.
+// libgomp gives a team at most nthreads-var threads when dyn-var is true, whatever num_threads
+// asks; both are per-thread settings, saved and restored here, so neither the caller's other
+// OpenMP regions nor other threads see a change. Looked up with dlsym rather than linked, so
+// that the library needs no OpenMP compile flags (with them Eigen would parallelize its own
+// products) and does nothing when no OpenMP runtime is loaded.
+class OneOpenMPThread {
+ public:
+  OneOpenMPThread() {
+    const Runtime& omp = runtime();
+    if (!omp.available) return;
+    saved_dynamic_ = omp.get_dynamic();
+    saved_threads_ = omp.get_max_threads();
+    omp.set_dynamic(1);
+    omp.set_num_threads(1);
+  }
+  ~OneOpenMPThread() {
+    const Runtime& omp = runtime();
+    if (!omp.available) return;
+    omp.set_num_threads(saved_threads_);
+    omp.set_dynamic(saved_dynamic_);
+  }
+  OneOpenMPThread(const OneOpenMPThread&) = delete;
+  OneOpenMPThread& operator=(const OneOpenMPThread&) = delete;
+
+ private:
+  struct Runtime {
+    int (*get_dynamic)() = nullptr;
+    int (*get_max_threads)() = nullptr;
+    void (*set_dynamic)(int) = nullptr;
+    void (*set_num_threads)(int) = nullptr;
+    bool available = false;
+  };
+  static const Runtime& runtime() {
+    static const Runtime found = [] {
+      Runtime r;
+      r.get_dynamic = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_dynamic"));
+      r.get_max_threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+      r.set_dynamic = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_dynamic"));
+      r.set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+      r.available = r.get_dynamic && r.get_max_threads && r.set_dynamic && r.set_num_threads;
+      return r;
+    }();
+    return found;
+  }
+  int saved_dynamic_ = 0;
+  int saved_threads_ = 1;
 };
 
 // The lower triangle of a compressed symmetric matrix, as CHOLMOD sees it (no copy).
@@ -144,7 +200,10 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
     ++d.analyses;
   }
   double beta[2] = {shift, 0.0};
-  cholmod_factorize_p(&view, beta, nullptr, 0, d.factor, &c);
+  {
+    const OneOpenMPThread one_thread;
+    cholmod_factorize_p(&view, beta, nullptr, 0, d.factor, &c);
+  }
   d.common.throw_on_error("factorization");
   if (c.status != CHOLMOD_OK || d.factor->minor != d.factor->n) return false;
   // CHOLMOD stops at a pivot <= 0 but lets a NaN pivot through (NaN <= 0 is false): a NaN or

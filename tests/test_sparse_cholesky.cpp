@@ -7,7 +7,10 @@
 
 #include <Eigen/Cholesky>
 
+#include <dlfcn.h>
+
 #include <algorithm>
+#include <filesystem>
 #include <initializer_list>
 #include <limits>
 #include <numeric>
@@ -191,4 +194,39 @@ TEST_CASE("SparseCholesky goes supernodal above its flop bound: same solution, s
     SparseCholesky cholesky(0.0);
     CHECK_FALSE(cholesky.factorize(nan));
   }
+}
+
+// CHOLMOD 3's supernodal factorization asks OpenMP for a compile-time 4 threads, far too many on
+// a 2-core machine (see src/sparse_cholesky.cpp); factorize() holds the calling thread to one and
+// then gives back the caller's own OpenMP settings. An OpenMP runtime keeps the threads of its
+// first team alive, so "one thread" shows as the process never having started another.
+TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and restores the caller's settings",
+          "[sparse_cholesky]") {
+  const auto get_dynamic = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_dynamic"));
+  const auto get_max_threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
+  const auto set_dynamic = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_dynamic"));
+  const auto set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+  if (!get_dynamic || !get_max_threads || !set_dynamic || !set_num_threads) {
+    WARN("no OpenMP runtime loaded (CHOLMOD built without OpenMP): nothing to check");
+    return;
+  }
+  auto threads = [] {
+    std::size_t count = 0;
+    for ([[maybe_unused]] const auto& task : std::filesystem::directory_iterator("/proc/self/task")) ++count;
+    return count;
+  };
+  REQUIRE(threads() == 1);
+  set_dynamic(0);
+  set_num_threads(3);
+  // Large enough for CHOLMOD's parallel loops (they skip small supernodes): 90k unknowns.
+  const Eigen::SparseMatrix<double> A = grid_laplacian(300, 1e-2, true);
+  const std::vector<int> order = SparseCholesky::nested_dissection(A);
+  SparseCholesky cholesky(0.0);
+  REQUIRE(cholesky.factorize(A, 0.0, &order));
+  REQUIRE(cholesky.supernodal());
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
+  CHECK((grid_laplacian(300, 1e-2, false) * cholesky.solve(b) - b).norm() <= 1e-8 * b.norm());
+  CHECK(threads() == 1);
+  CHECK(get_dynamic() == 0);
+  CHECK(get_max_threads() == 3);
 }
