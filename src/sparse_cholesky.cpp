@@ -48,11 +48,14 @@ struct Common {
 // cores, scaling L4 (72k vertices) took 69 s, 17 of them in the kernel (2 million context
 // switches); with OMP_THREAD_LIMIT=1, 50 s; with 2 threads, 48 s: the threads buy nothing worth a
 // thread count that depends on the machine. The bits were the same all three ways.
-// libgomp gives a team at most nthreads-var threads when dyn-var is true, whatever num_threads
-// asks; both are per-thread settings, saved and restored here, so neither the caller's other
-// OpenMP regions nor other threads see a change. Looked up with dlsym rather than linked, so
-// that the library needs no OpenMP compile flags (with them Eigen would parallelize its own
-// products) and does nothing when no OpenMP runtime is loaded.
+// libgomp (Debian's CHOLMOD links it) gives a team at most nthreads-var threads when dyn-var is
+// true, whatever num_threads asks; both are per-thread settings, saved and restored here, so
+// neither the caller's other OpenMP regions nor other threads see a change. (LLVM's libomp caps
+// dynamic teams by the load instead, so there the guard only lowers the count.) With an OpenMP
+// build of OpenBLAS, the factorization's BLAS calls run on one thread too; the solve's do not.
+// The runtime is the one CHOLMOD itself is linked with, found through CHOLMOD's own library
+// handle and dlsym rather than linked here: the library then depends on no particular OpenMP
+// runtime, and the guard does nothing when CHOLMOD has none.
 class OneOpenMPThread {
  public:
   OneOpenMPThread() {
@@ -82,11 +85,17 @@ class OneOpenMPThread {
   };
   static const Runtime& runtime() {
     static const Runtime found = [] {
+      // A handle on the loaded libcholmod searches it and its dependencies, so this works also
+      // when the program was loaded with dlopen(RTLD_LOCAL), where RTLD_DEFAULT sees none of them.
+      void* scope = RTLD_DEFAULT;
+      Dl_info info;
+      if (dladdr(reinterpret_cast<void*>(&cholmod_factorize_p), &info) && info.dli_fname)
+        if (void* cholmod = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD)) scope = cholmod;  // kept open
       Runtime r;
-      r.get_dynamic = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_dynamic"));
-      r.get_max_threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
-      r.set_dynamic = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_dynamic"));
-      r.set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
+      r.get_dynamic = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_dynamic"));
+      r.get_max_threads = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_max_threads"));
+      r.set_dynamic = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_dynamic"));
+      r.set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_num_threads"));
       r.available = r.get_dynamic && r.get_max_threads && r.set_dynamic && r.set_num_threads;
       return r;
     }();

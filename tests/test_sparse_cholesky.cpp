@@ -199,7 +199,7 @@ TEST_CASE("SparseCholesky goes supernodal above its flop bound: same solution, s
 // CHOLMOD 3's supernodal factorization asks OpenMP for a compile-time 4 threads, far too many on
 // a 2-core machine (see src/sparse_cholesky.cpp); factorize() holds the calling thread to one and
 // then gives back the caller's own OpenMP settings. An OpenMP runtime keeps the threads of its
-// first team alive, so "one thread" shows as the process never having started another.
+// first team alive, so "one thread" shows as the process having started no other.
 TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and restores the caller's settings",
           "[sparse_cholesky]") {
   const auto get_dynamic = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_dynamic"));
@@ -215,18 +215,25 @@ TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and
     for ([[maybe_unused]] const auto& task : std::filesystem::directory_iterator("/proc/self/task")) ++count;
     return count;
   };
-  REQUIRE(threads() == 1);
+  const std::size_t before = threads();  // more than 1 with a threaded OpenBLAS's pool
+  const int dynamic = get_dynamic(), max_threads = get_max_threads();
   set_dynamic(0);
   set_num_threads(3);
-  // Large enough for CHOLMOD's parallel loops (they skip small supernodes): 90k unknowns.
-  const Eigen::SparseMatrix<double> A = grid_laplacian(300, 1e-2, true);
-  const std::vector<int> order = SparseCholesky::nested_dissection(A);
+  // CHOLMOD's loops go parallel from a few hundred unknowns: 3600 here.
+  const Eigen::SparseMatrix<double> A = grid_laplacian(60, 1e-2, true);
   SparseCholesky cholesky(0.0);
-  REQUIRE(cholesky.factorize(A, 0.0, &order));
+  REQUIRE(cholesky.factorize(A));
   REQUIRE(cholesky.supernodal());
-  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
-  CHECK((grid_laplacian(300, 1e-2, false) * cholesky.solve(b) - b).norm() <= 1e-8 * b.norm());
-  CHECK(threads() == 1);
+  const std::size_t after = threads();  // before the solve: an OpenMP OpenBLAS's solve may start some
   CHECK(get_dynamic() == 0);
   CHECK(get_max_threads() == 3);
+  set_dynamic(dynamic);
+  set_num_threads(max_threads);
+  if (before > 1) {
+    WARN(before << " threads before the factorization (a threaded BLAS?): the thread count proves nothing");
+  } else {
+    CHECK(after == 1);
+  }
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
+  CHECK((grid_laplacian(60, 1e-2, false) * cholesky.solve(b) - b).norm() <= 1e-10 * b.norm());
 }

@@ -47,9 +47,10 @@
 // installed. A supernodal factor's bits depend on the BLAS library, on the CPU (OpenBLAS picks
 // its kernels at run time), and on the BLAS's thread count if it is a threaded build
 // (scripts/install-deps.sh installs OpenBLAS's serial build; the CLI sets a threaded OpenBLAS to
-// one thread, see src/cli/main.cpp). CHOLMOD's own OpenMP loops in the supernodal factorization
-// run on one thread (the calling thread's OpenMP settings are held for the call and restored; see
-// src/sparse_cholesky.cpp for why and what it measured), so the OpenMP thread count never enters.
+// one thread, see src/cli/main.cpp). CHOLMOD's own OpenMP loops (the supernodal factorization's
+// only; they write each entry once, so their bits never depended on the thread count) run on one
+// thread: with libgomp, the calling thread's OpenMP settings are held for the call and restored;
+// see src/sparse_cholesky.cpp for why and what it measured.
 
 #pragma once
 
