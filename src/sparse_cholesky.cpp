@@ -58,19 +58,21 @@ struct Common {
 // runtime, and the guard does nothing when CHOLMOD has none.
 class OneOpenMPThread {
  public:
-  OneOpenMPThread() {
+  // Inactive for a simplicial factorization, which has no OpenMP loops: the caller's thread
+  // settings are then not even touched.
+  explicit OneOpenMPThread(bool active) {
     const Runtime& omp = runtime();
-    if (!omp.available) return;
+    if (!active || !omp.available()) return;
+    omp_ = &omp;
     saved_dynamic_ = omp.get_dynamic();
     saved_threads_ = omp.get_max_threads();
     omp.set_dynamic(1);
     omp.set_num_threads(1);
   }
   ~OneOpenMPThread() {
-    const Runtime& omp = runtime();
-    if (!omp.available) return;
-    omp.set_num_threads(saved_threads_);
-    omp.set_dynamic(saved_dynamic_);
+    if (!omp_) return;
+    omp_->set_num_threads(saved_threads_);
+    omp_->set_dynamic(saved_dynamic_);
   }
   OneOpenMPThread(const OneOpenMPThread&) = delete;
   OneOpenMPThread& operator=(const OneOpenMPThread&) = delete;
@@ -81,7 +83,7 @@ class OneOpenMPThread {
     int (*get_max_threads)() = nullptr;
     void (*set_dynamic)(int) = nullptr;
     void (*set_num_threads)(int) = nullptr;
-    bool available = false;
+    bool available() const { return get_dynamic && get_max_threads && set_dynamic && set_num_threads; }
   };
   static const Runtime& runtime() {
     static const Runtime found = [] {
@@ -96,11 +98,11 @@ class OneOpenMPThread {
       r.get_max_threads = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_max_threads"));
       r.set_dynamic = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_dynamic"));
       r.set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_num_threads"));
-      r.available = r.get_dynamic && r.get_max_threads && r.set_dynamic && r.set_num_threads;
       return r;
     }();
     return found;
   }
+  const Runtime* omp_ = nullptr;  // set while the caller's settings are held
   int saved_dynamic_ = 0;
   int saved_threads_ = 1;
 };
@@ -210,7 +212,7 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
   }
   double beta[2] = {shift, 0.0};
   {
-    const OneOpenMPThread one_thread;
+    const OneOpenMPThread one_thread(d.factor->is_super);
     cholmod_factorize_p(&view, beta, nullptr, 0, d.factor, &c);
   }
   d.common.throw_on_error("factorization");
