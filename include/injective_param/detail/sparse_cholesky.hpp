@@ -18,7 +18,7 @@
 //   X = cholesky.solve(B)  (A + shift·I)⁻¹ B for a dense B with any number of columns.
 //   cholesky.analyses()    how many symbolic analyses were done (for tests and profiling).
 //   cholesky.supernodal()  the current factor is supernodal: its analysis counted more than
-//                          supernodal_above_flops (constructor; 1e9 by default, see below).
+//                          supernodal_above_flops (constructor; 1e8 by default, see below).
 //   cholesky.flops()       floating-point operations of one factorization, as last analysed.
 //   perm = SparseCholesky::nested_dissection(P)   a fill-reducing elimination order for the
 //                          symmetric pattern P (lower triangle read): CHOLMOD's nested dissection
@@ -29,12 +29,17 @@
 // Why CHOLMOD: its simplicial numeric factorization is as fast as Eigen's SimplicialLLT
 // (measured at 36k and 144k unknowns: within 5%), but it takes a given elimination order and has
 // nested dissection, which at 144k unknowns halves the factorization's cost against AMD.
-// Why simplicial, and supernodal above 1e9 flops: the supernodal factorization works on dense
-// column blocks through BLAS, which pays only once the blocks are large. Measured with the SD
-// optimizer's pattern in nested-dissection order (2 unknowns per vertex), simplicial against
-// supernodal with Debian's serial OpenBLAS: 26k vertices (2.5e8 flops) 0.10 s against 0.15 s,
-// 38k (4.4e8) 0.17 against 0.23, 72k (2.2e9) 0.87 against 0.62, 288k (1.9e10) 12.0 against 2.7.
-// With the reference BLAS, supernodal is slower up to 72k (1.03 s) and gains less at 288k (7.4 s).
+// Why simplicial, and supernodal above 1e8 flops: the supernodal factorization works on dense
+// column blocks through BLAS, which pays only once the blocks are large. One factorization of a
+// 2-unknowns-per-vertex grid system in nested-dissection order, simplicial against supernodal
+// (one OpenMP thread, the supernode sizes of src/sparse_cholesky.cpp, Debian's serial OpenBLAS):
+// 1.6e7 flops 0.007 s against 0.005, 9.8e7 0.038 against 0.019, 5.8e8 0.194 against 0.072. End
+// to end, scaling L2 (4.6k vertices; bound 1e9, 1e8, 3e7, 1e7) took 1.78, 1.77, 1.71, 1.75 s:
+// there the solves dominate; L3 (18k) 11.9 s with 1e9 and 8.3 s with 1e8. The bound stays at
+// 1e8 (meshes from about 10k vertices) because a supernodal factor's bits depend on the BLAS and
+// the CPU (below). The earlier bound, 1e9, dated from when CHOLMOD's OpenMP loops ran 4 threads
+// on 2 cores; under it, with the reference BLAS, supernodal was slower up to 72k vertices (not
+// re-measured since).
 // Why LLᵀ rather than LDLᵀ: LLᵀ fails on any pivot <= 0, so "factorize succeeded" means
 // "positive definite" (an LDLᵀ accepts negative pivots and fails only on zero ones).
 // Why compiled (src/sparse_cholesky.cpp, behind a pointer): cholmod.h stays out of every public
@@ -64,7 +69,7 @@ namespace injective_param::detail {
 
 class SparseCholesky {
  public:
-  explicit SparseCholesky(double supernodal_above_flops = 1e9);
+  explicit SparseCholesky(double supernodal_above_flops = 1e8);
   ~SparseCholesky();
   SparseCholesky(SparseCholesky&&) noexcept;
   SparseCholesky& operator=(SparseCholesky&&) noexcept;
