@@ -29,13 +29,14 @@ struct Common {
     // A matrix that is not positive definite is an outcome the callers handle (shift, fallback,
     // "no descent"), not something to print on the user's stderr.
     c.print = 0;
-    // Supernodes up to 3 times CHOLMOD's default sizes (nrelax: 4, 16, 48 columns at each level
-    // of explicit-zero tolerance; used by the supernodal analysis only): fewer, larger dense
-    // blocks, so larger BLAS calls and fewer OpenMP regions (each costs futex and sysinfo calls
-    // even on one thread). One supernodal factorization of a 2-unknowns-per-vertex grid system in
+    // Relaxed amalgamation up to 3 times CHOLMOD's default sizes (nrelax: supernodes of up to 4,
+    // 16, 48 columns merge when their explicit zeros are any fraction, < 0.8, < 0.1 of the
+    // entries; read by the supernodal analysis only): fewer, larger dense blocks, so larger BLAS
+    // calls and fewer OpenMP regions (each costs futex and sysinfo calls even on one thread). One
+    // supernodal factorization of a 2-unknowns-per-vertex grid system (73k vertices) in
     // nested-dissection order, best of 6, at 146k unknowns: default 0.354 s; ×2 0.271 s, ×3
-    // 0.242 s, ×4 0.229 s, with the factor's storage +15%, +32%, +47%. Raising zrelax (the
-    // tolerated fraction of zeros) as well gained nothing more.
+    // 0.242 s, ×4 0.229 s, with the factor's storage +15%, +32%, +47% (the explicit zeros; flops()
+    // does not count their work). Raising zrelax (the tolerated fractions) as well gained nothing.
     c.nrelax[0] = 12, c.nrelax[1] = 48, c.nrelax[2] = 144;
   }
   ~Common() { cholmod_finish(&c); }

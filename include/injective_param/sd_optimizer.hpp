@@ -484,10 +484,10 @@ struct DirectionSolver {
 
   // Inexact Newton: CG on H d = -g preconditioned by the factor of an earlier iteration, to
   // a relative residual of 0.1 (Dembo, Eisenstat, Steihaug's forcing term). Between SCAF
-  // iterations H changes little, and a CG step (one simplicial solve) costs far less than a
-  // factorization: ~75 ms against ~1.5 s at 144k unknowns. Every CG iterate from d = 0 is a
-  // descent direction for a positive definite H; one that runs out of budget is dropped all the
-  // same, since a factor that slow to precondition is worth replacing now.
+  // iterations H changes little, and a CG step (one solve with the factor) costs far less than a
+  // factorization. Every CG iterate from d = 0 is a descent direction for a positive definite H;
+  // one that runs out of budget is dropped all the same, since a factor that slow to precondition
+  // is worth replacing now.
   bool preconditioned_cg(const Eigen::SparseMatrix<double>& H, const Eigen::VectorXd& gradient,
                          Eigen::VectorXd& direction) {
     const auto A = H.selfadjointView<Eigen::Lower>();

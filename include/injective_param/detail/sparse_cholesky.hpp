@@ -19,7 +19,8 @@
 //   cholesky.analyses()    how many symbolic analyses were done (for tests and profiling).
 //   cholesky.supernodal()  the current factor is supernodal: its analysis counted more than
 //                          supernodal_above_flops (constructor; 1e8 by default, see below).
-//   cholesky.flops()       floating-point operations of one factorization, as last analysed.
+//   cholesky.flops()       floating-point operations of one factorization, as last analysed
+//                          (the fill's; a supernodal factor also multiplies some explicit zeros).
 //   perm = SparseCholesky::nested_dissection(P)   a fill-reducing elimination order for the
 //                          symmetric pattern P (lower triangle read): CHOLMOD's nested dissection
 //                          (METIS bisection, constrained minimum degree on the parts). Costs a few
@@ -33,11 +34,12 @@
 // column blocks through BLAS, which pays only once the blocks are large. One factorization of a
 // 2-unknowns-per-vertex grid system in nested-dissection order, simplicial against supernodal
 // (one OpenMP thread, the supernode sizes of src/sparse_cholesky.cpp, Debian's serial OpenBLAS):
-// 1.6e7 flops 0.007 s against 0.005, 9.8e7 0.038 against 0.019, 5.8e8 0.194 against 0.072. End
-// to end, scaling L2 (4.6k vertices; bound 1e9, 1e8, 3e7, 1e7) took 1.78, 1.77, 1.71, 1.75 s:
-// there the solves dominate; L3 (18k) 11.9 s with 1e9 and 8.3 s with 1e8. The bound stays at
-// 1e8 (meshes from about 10k vertices) because a supernodal factor's bits depend on the BLAS and
-// the CPU (below). The earlier bound, 1e9, dated from when CHOLMOD's OpenMP loops ran 4 threads
+// 2.5k vertices (1.6e7 flops) 0.007 s against 0.005, 8.1k (9.8e7) 0.038 against 0.019, 26k
+// (5.8e8) 0.194 against 0.072. End to end, scaling L2 (4.6k vertices, simplicial at 1e8) took
+// 1.78 s, and 1.71 and 1.75 s with the bound at 3e7 and 1e7 (supernodal): there the solves
+// dominate; L3 (18k) 11.9 s with 1e9 and 8.3 s with 1e8. The bound stays at 1e8 (meshes from
+// around 10k vertices, with their scaffold; in the corpus 9.9k went supernodal, 8.4k did not)
+// because a supernodal factor's bits depend on the BLAS and the CPU (below). The earlier bound, 1e9, dated from when CHOLMOD's OpenMP loops ran 4 threads
 // on 2 cores; under it, with the reference BLAS, supernodal was slower up to 72k vertices (not
 // re-measured since).
 // Why LLᵀ rather than LDLᵀ: LLᵀ fails on any pivot <= 0, so "factorize succeeded" means
