@@ -66,12 +66,16 @@ TEST_CASE("SparseCholesky on a large grid has a small residual and the same bits
   const Eigen::SparseMatrix<double> A = grid_laplacian(150, 1e-3, true);
   const Eigen::SparseMatrix<double> full = A.selfadjointView<Eigen::Lower>();
   const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
-  SparseCholesky first, second;
-  REQUIRE(first.factorize(A));
-  REQUIRE(second.factorize(A));
-  const Eigen::VectorXd x = first.solve(b);
-  CHECK((full * x - b).norm() <= 1e-9 * b.norm());
-  CHECK(x == second.solve(b));
+  // Both modes, whichever side of the default bound this grid falls.
+  for (const double supernodal_above : {std::numeric_limits<double>::infinity(), 0.0}) {
+    SparseCholesky first(supernodal_above), second(supernodal_above);
+    REQUIRE(first.factorize(A));
+    REQUIRE(second.factorize(A));
+    CHECK(first.supernodal() == (supernodal_above == 0.0));
+    const Eigen::VectorXd x = first.solve(b);
+    CHECK((full * x - b).norm() <= 1e-9 * b.norm());
+    CHECK(x == second.solve(b));
+  }
 }
 
 TEST_CASE("SparseCholesky reports a matrix that is not positive definite; a shift can fix it",
