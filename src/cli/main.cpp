@@ -426,7 +426,7 @@ int main(int argc, char** argv) {
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, INT_MAX);
 #endif
-  // CHOLMOD's supernodal factorization (above about 10k vertices) runs on the BLAS. A threaded
+  // CHOLMOD's supernodal factorization (from 5–10k vertices on) runs on the BLAS. A threaded
   // OpenBLAS (libopenblas0-pthread, which Debian prefers to the serial one when both are
   // installed) gives other bits for another thread count: at 72k vertices, 1 and 2 threads gave
   // two different layouts. One thread, then, whatever OPENBLAS_NUM_THREADS says; with any other

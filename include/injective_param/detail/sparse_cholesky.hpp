@@ -38,9 +38,10 @@
 // (5.8e8) 0.194 against 0.072. End to end, scaling L2 (4.6k vertices, simplicial at 1e8) took
 // 1.78 s, and 1.71 and 1.75 s with the bound at 3e7 and 1e7 (supernodal): there the solves
 // dominate; L3 (18k) 11.9 s with 1e9 and 8.3 s with 1e8. The bound stays at 1e8 (meshes from
-// around 10k vertices, with their scaffold; in the corpus 9.9k went supernodal, 8.4k did not)
-// because a supernodal factor's bits depend on the BLAS and the CPU (below). The earlier bound, 1e9, dated from when CHOLMOD's OpenMP loops ran 4 threads
-// on 2 cores; under it, with the reference BLAS, supernodal was slower up to 72k vertices (not
+// 5–10k vertices on, with their scaffold: in the corpus fandisk-patch1's 4.7k went supernodal,
+// lion-head's 8.4k did not) because a supernodal factor's bits depend on the BLAS and the CPU
+// (below). The earlier bound, 1e9, dated from when CHOLMOD's OpenMP loops ran 4 threads on 2
+// cores; under it, with the reference BLAS, supernodal was slower up to 72k vertices (not
 // re-measured since).
 // Why LLᵀ rather than LDLᵀ: LLᵀ fails on any pivot <= 0, so "factorize succeeded" means
 // "positive definite" (an LDLᵀ accepts negative pivots and fails only on zero ones).
