@@ -64,7 +64,7 @@ RESULT_FIELDS = (CASE_FIELDS +
                  ["success", "failure_kind", "failure_reason", "disagreement", "solve_exit", "solve_signal",
                   "check_exit", "solver_certified", "checker_certified", "killed", "stopped_by_time",
                   "time_limit", "wall_seconds", "solver_seconds", "cpu_seconds", "check_seconds", "peak_rss_mb",
-                  "flips_after_move", "remesh_rounds", "initial_energy", "reference_energy", "energy",
+                  "flips_after_move", "remesh_rounds", "folded_constraints", "initial_energy", "reference_energy", "energy",
                   "energy_ratio",
                   "checker_energy", "flipped", "degenerate", "boundary_intersections", "constraints_satisfied",
                   "max_relative_constraint_residual"]
@@ -267,6 +267,7 @@ def run_case(case, corpus_dir, run_dir, cli, time_limit, grace, rss_helper, solv
         r["solver_certified"] = int(bool(report.get("success")))
         for key in ("flips_after_move", "remesh_rounds", "initial_energy", "energy"):
             r[key] = report.get(key, "")
+        r["folded_constraints"] = " ".join(str(v) for v in report.get("folded_constraints", []))
         e, e0 = report.get("energy"), reference_energy(case, corpus_dir, run_dir, cli)
         r["reference_energy"] = "" if e0 is None else e0
         if isinstance(e, (int, float)) and e0:
@@ -548,6 +549,7 @@ def summarize(rows, info):
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
                             "kind": r["failure_kind"], "reason": r["failure_reason"],
+                            "folded_constraints": [int(v) for v in str(r.get("folded_constraints") or "").split()],
                             **turns.get(r["case_id"], {"turned_pair": None, "turn_degrees": None})}
                            for r in rows if not r["success"]]
     hard = {cid for cid, t in turns.items() if (t["turn_degrees"] or 0) > TURN_HARD_DEGREES}
@@ -647,9 +649,17 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
                       f"apart are asked to turn the segment joining them by more than {tp['degrees']}° from the "
                       "disk's reference layout to their targets: they must pass each other through the few free "
                       "vertices between them. Column *turned pair*: the case's most turned such pair.", ""]
-        lines += table(["case", "vertices", "constraints", "kind", "turned pair", "reason"],
+        folded = [f for f in fails if f.get("folded_constraints")]
+        lines += [f"In {len(folded)} of the {len(fails)} failures the solver names the constrained vertices whose "
+                  "fans hold flipped triangles of the mesh (column *folded constraints*; the reason says whether "
+                  "they hold all of them): there the constrained vertices reached their targets only by folding "
+                  "their neighbourhood.", ""]
+
+        def listed(ids, k=6):
+            return ", ".join(map(str, ids[:k])) + (f" (+{len(ids) - k})" if len(ids) > k else "")
+        lines += table(["case", "vertices", "constraints", "kind", "turned pair", "folded constraints", "reason"],
                        [[f["case_id"], f["vertices"], f["constraints"], f["kind"], f.get("turned_pair") or "",
-                         f["reason"].replace("|", "/")]
+                         listed(f.get("folded_constraints") or []), f["reason"].replace("|", "/")]
                         for f in shown])
         if len(shown) < len(fails):
             lines += ["", f"… and {len(fails) - len(shown)} more, all listed in `bench/latest/summary.md`."]

@@ -60,6 +60,9 @@ std::string to_json(const Result& result) {
     << ",\n  \"energy\": " << json_number(result.energy)
     << ",\n  \"flips_after_move\": " << result.flips_after_move
     << ",\n  \"remesh_rounds\": " << result.remesh_rounds
+    << ",\n  \"folded_constraints\": [";
+  for (size_t i = 0; i < result.folded_constraints.size(); ++i) o << (i ? ", " : "") << result.folded_constraints[i];
+  o << "]"
     << ",\n  \"certificate\": " << to_json(result.certificate) << ",\n  \"stages\": [";
   for (size_t i = 0; i < result.stages.size(); ++i)
     o << (i ? ",\n    " : "\n    ") << stage_json(result.stages[i]);

@@ -29,14 +29,40 @@ RestShape scaffold_rest_shape(const Eigen::MatrixX2d& X, const Eigen::MatrixXi& 
   return rest;
 }
 
-// "12 triangles flipped or degenerate (3 of the mesh, first face 17; 9 of the scaffold)".
-// union_bad is the exact count the flip-removal loop already has for P ∪ S.
-std::string describe_flips(int union_bad, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV) {
-  const Certificate mesh_certificate = verify(F, UV);
-  const int mesh_bad = mesh_certificate.flipped + mesh_certificate.degenerate;
+// Constrained vertices that are a corner of a face in `bad_faces`, in increasing order.
+std::vector<int> constrained_corners(const Eigen::MatrixXi& F, const std::vector<int>& bad_faces,
+                                     const ConstraintMap& constraints) {
+  std::vector<int> corners;
+  for (int f : bad_faces)
+    for (int c = 0; c < 3; ++c)
+      if (constraints.count(F(f, c))) corners.push_back(F(f, c));
+  std::sort(corners.begin(), corners.end());
+  corners.erase(std::unique(corners.begin(), corners.end()), corners.end());
+  return corners;
+}
+
+// "12 triangle(s) of P ∪ S flipped or degenerate (3 of the mesh, first face 17, all 3 in the fans
+// of constrained vertices 4, 9; 9 of the scaffold, ...)". union_bad is the exact count the
+// flip-removal loop already has for P ∪ S.
+std::string describe_flips(int union_bad, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,
+                           const ConstraintMap& constraints) {
+  const std::vector<int> bad = nonpositive_triangles(F, UV);
+  const int mesh_bad = static_cast<int>(bad.size());
   std::ostringstream s;
   s << union_bad << " triangle(s) of P ∪ S flipped or degenerate (" << mesh_bad << " of the mesh";
-  if (mesh_bad > 0) s << ", first face " << mesh_certificate.first_bad_face;
+  if (mesh_bad > 0) {
+    s << ", first face " << bad.front();
+    const std::vector<int> folded = constrained_corners(F, bad, constraints);
+    if (!folded.empty()) {
+      const auto in_fans = std::count_if(bad.begin(), bad.end(), [&](int f) {
+        return constraints.count(F(f, 0)) || constraints.count(F(f, 1)) || constraints.count(F(f, 2));
+      });
+      s << ", " << (in_fans == mesh_bad ? "all " : "") << in_fans << " in the fans of constrained vertices ";
+      constexpr std::size_t listed = 10;
+      for (std::size_t i = 0; i < std::min(listed, folded.size()); ++i) s << (i ? ", " : "") << folded[i];
+      if (folded.size() > listed) s << " and " << folded.size() - listed << " more";
+    }
+  }
   s << "; " << union_bad - mesh_bad << " of the scaffold, where they mean the boundary overlaps itself)";
   return s.str();
 }
@@ -67,6 +93,8 @@ struct Pipeline {
     result.certificate = verify(V, F, result.uv, constraints);
     result.energy = result.certificate.sd_energy;
     result.success = result.certificate.success();
+    if (result.certificate.flipped + result.certificate.degenerate > 0)
+      result.folded_constraints = constrained_corners(F, nonpositive_triangles(F, result.uv), constraints);
     if (!result.success && message.empty()) message = "the layout is not certified: " + result.certificate.summary();
     result.message = result.success ? (message.empty() ? "certified: " : message + "; certified: ") +
                                           result.certificate.summary()
@@ -307,7 +335,7 @@ struct Pipeline {
       }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
-      return finish(UV, why + ": " + describe_flips(fewest, F, UV), start);
+      return finish(UV, why + ": " + describe_flips(fewest, F, UV, constraints), start);
     }
     UV = W.topRows(n);
 

@@ -124,7 +124,8 @@ void count_non_finite(const Layout& layout, Certificate& cert) {
     if (layout.referenced[v] && !layout.finite[v]) ++cert.non_finite_vertices;
 }
 
-void check_orientations(const Layout& layout, Certificate& cert) {
+// `bad`, when given, receives the flipped and degenerate faces in order.
+void check_orientations(const Layout& layout, Certificate& cert, std::vector<int>* bad = nullptr) {
   const Eigen::MatrixXi& F = layout.F;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     const int a = F(f, 0), b = F(f, 1), c = F(f, 2);
@@ -134,6 +135,7 @@ void check_orientations(const Layout& layout, Certificate& cert) {
     if (orientation == CGAL::LEFT_TURN) continue;
     ++(orientation == CGAL::RIGHT_TURN ? cert.flipped : cert.degenerate);
     if (cert.first_bad_face < 0) cert.first_bad_face = static_cast<int>(f);
+    if (bad) bad->push_back(static_cast<int>(f));
   }
 }
 
@@ -433,11 +435,16 @@ Certificate verify(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV) {
   return cert;
 }
 
-int count_nonpositive_triangles(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& X) {
+std::vector<int> nonpositive_triangles(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& X) {
   validate_faces(F, X.rows());
   Certificate cert;
-  check_orientations(make_layout(F, X), cert);
-  return cert.flipped + cert.degenerate;
+  std::vector<int> bad;
+  check_orientations(make_layout(F, X), cert, &bad);
+  return bad;
+}
+
+int count_nonpositive_triangles(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& X) {
+  return static_cast<int>(nonpositive_triangles(F, X).size());
 }
 
 std::string Certificate::summary() const {

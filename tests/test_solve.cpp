@@ -49,6 +49,7 @@ void require_certified(const Example& e, const ConstraintMap& constraints, const
   for (const auto& [v, target] : constraints) CHECK((at(result.uv, v) - target).norm() <= 1e-9 * diagonal);
   CHECK(std::isfinite(result.energy));
   CHECK(result.energy >= 4.0);
+  CHECK(result.folded_constraints.empty());
 }
 
 const char* kExamples[] = {"saddle.obj", "sphere_cap.off", "wavy_disk.ply", "cylinder_270.obj", "bumpy_square.obj"};
@@ -150,6 +151,20 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
   const Certificate c = verify(e.data.V, e.data.F, result.uv, mirrored);
   CHECK(c.flipped + c.degenerate <= fewest);
   CHECK(c.constraints_satisfied);
+  // The folds left are around the free centre, so every one has constrained corners: the result
+  // names them, as the message does.
+  std::vector<int> folded;
+  for (Eigen::Index f = 0; f < e.data.F.rows(); ++f) {
+    const Certificate face = verify(Eigen::MatrixXi(e.data.F.row(f)), result.uv);
+    if (face.flipped + face.degenerate == 0) continue;
+    for (int k = 0; k < 3; ++k)
+      if (mirrored.count(e.data.F(f, k))) folded.push_back(e.data.F(f, k));
+  }
+  std::sort(folded.begin(), folded.end());
+  folded.erase(std::unique(folded.begin(), folded.end()), folded.end());
+  REQUIRE_FALSE(folded.empty());
+  CHECK(result.folded_constraints == folded);
+  CHECK_THAT(result.message, Catch::Contains("in the fans of constrained vertices " + std::to_string(folded.front())));
 
   // Each attempt stops remeshing at the first round that leaves no fewer flips
   // (remesh_stall_rounds = 1): only its last flip-removal round may fail to improve.

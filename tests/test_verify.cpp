@@ -512,6 +512,17 @@ TEST_CASE("count_nonpositive_triangles agrees with verify on near-degenerate tri
   reversed.col(1).swap(reversed.col(2));
   const Certificate c = verify(F, X);
   CHECK(count_nonpositive_triangles(reversed, X) == static_cast<int>(F.rows()) - c.flipped);
+
+  // nonpositive_triangles lists exactly the faces that verify, one face at a time, rejects.
+  std::vector<int> rejected;
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Certificate one = verify(Eigen::MatrixXi(F.row(f)), X);
+    if (one.flipped + one.degenerate > 0) rejected.push_back(static_cast<int>(f));
+  }
+  CHECK(rejected.size() > 10);
+  CHECK(rejected.size() < 90);
+  CHECK(nonpositive_triangles(F, X) == rejected);
+  CHECK(nonpositive_triangles(F.topRows(0), X).empty());
 }
 
 // ---- remove_flips -----------------------------------------------------------------------------

@@ -22,6 +22,7 @@
 #include <injective_param/mesh.hpp>
 
 #include <string>
+#include <vector>
 
 namespace injective_param {
 
@@ -75,6 +76,8 @@ Certificate verify(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV);
 // degenerate, or with a non-finite corner): verify()'s orientation test alone, O(m), for the
 // optimizers' inner loops.
 int count_nonpositive_triangles(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& X);
+// The same test: the indices of those triangles, in increasing order.
+std::vector<int> nonpositive_triangles(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& X);
 
 // Certificate as a JSON object (no trailing newline): one key per field (first_intersection as an
 // array) plus "success"; doubles printed with %.17g, non-finite numbers as null.
