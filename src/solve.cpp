@@ -258,19 +258,13 @@ struct Pipeline {
                                        options.max_remesh_rounds);
   }
 
-  Result run() {
-    const auto start = StageControl::Clock::now();
+  // Steps 2–5' from the unconstrained layout P0. Returns the flips left; `best` and `fewest` follow
+  // the attempt with the fewest flips so far, across calls (on 0, best is the flip-free layout).
+  int constrain(Eigen::MatrixX2d UV, Eigen::MatrixX2d& best, int& fewest) {
     const int n = static_cast<int>(V.rows());
-
-    // 1. init: an injective layout without constraints.
-    Eigen::MatrixX2d UV;
-    control.report("init", 0);
-    StageStats init = initial_layout(V, F, UV, options.init, exact_newton(), control);
-    result.initial_energy = symmetric_dirichlet(V, F, UV);
-    record(std::move(init));
-    reserve_time_for_verifying(UV);
-
-    const std::vector<int> constrained = constrained_vertices();
+    auto keep_if_fewer = [&](int flips, const Eigen::MatrixX2d& W) {
+      if (flips < fewest) fewest = flips, best = W.topRows(n);
+    };
 
     // 2. similarity_fit: closest rotation, scale and translation of P0 to the targets.
     auto t = StageControl::Clock::now();
@@ -282,11 +276,9 @@ struct Pipeline {
 
     // 3. scaffold between P0's boundary and a box that holds P0 and every target.
     t = StageControl::Clock::now();
-    boundary_loop = analyze_topology(F, n).boundary_loops.front();
     std::vector<Eigen::Vector2d> targets;
     for (const auto& [v, target] : constraints) targets.push_back(target);
     Scaffold S = build_scaffold(UV, boundary_loop, targets, options.scaffold);
-    mesh_rest = rest_shape(V, F);
     Eigen::MatrixX2d W;
     Eigen::MatrixXi union_F;
     RestShape rest;
@@ -309,19 +301,18 @@ struct Pipeline {
     StageStats move;
     move.stage = "move";
     move.flips_after = count_nonpositive_triangles(union_F, W);
-    result.flips_after_move = move.flips_after;
+    if (result.flips_after_move < 0) result.flips_after_move = move.flips_after;  // from the first P0
     move.seconds = seconds_since(t);
     record(std::move(move));
 
     // 5–6. flip removal on P ∪ S, remeshing the scaffold between rounds while flips remain.
-    int flips = remove_flips_with_remeshing(W, S, union_F, rest, result.flips_after_move, options.max_remesh_rounds);
+    int flips = remove_flips_with_remeshing(W, S, union_F, rest, move.flips_after, options.max_remesh_rounds);
+    keep_if_fewer(flips, W);
 
     // 5'. When the jump leaves folds that projection cannot undo (typically a constrained vertex
     // dragged many rings away from its neighbours), pull the vertices there through injective
     // layouts instead, from the fitted P0, harder each time while flips remain, by every route
     // with each step rule of Options::pull_methods in turn.
-    UV = W.topRows(n);
-    int fewest = flips;  // a failure returns the attempt that left the fewest flips
     for (const SdMethod method : options.pull_methods)
       for (const Route route : {Route::straight, Route::farthest_first, Route::turning}) {
         if (flips == 0 || control.expired()) break;  // before waypoints(): a Delaunay triangulation
@@ -330,14 +321,45 @@ struct Pipeline {
         for (const double strength : options.pull_strengths) {
           if (flips == 0 || control.expired()) break;
           flips = pull_then_snap(P_fitted, targets, method, strength, goals, W, S, union_F, rest);
-          if (flips < fewest) fewest = flips, UV = W.topRows(n);
+          keep_if_fewer(flips, W);
         }
       }
+    return flips;
+  }
+
+  Result run() {
+    const auto start = StageControl::Clock::now();
+    const int n = static_cast<int>(V.rows());
+    boundary_loop = analyze_topology(F, n).boundary_loops.front();
+    mesh_rest = rest_shape(V, F);
+
+    // 1. init: an injective layout without constraints.
+    Eigen::MatrixX2d P0;
+    control.report("init", 0);
+    StageStats init = initial_layout(V, F, P0, options.init, exact_newton(), control);
+    result.initial_energy = symmetric_dirichlet(V, F, P0);
+    record(std::move(init));
+    reserve_time_for_verifying(P0);
+
+    // 2–5'.
+    Eigen::MatrixX2d UV;
+    int fewest = std::numeric_limits<int>::max();  // a failure returns the attempt that left the fewest flips
+    int flips = constrain(P0, UV, fewest);
+
+    // 1'. When every attempt fails, all of them again from P0s made by other inits.
+    for (const int scaf_iterations : options.restart_inits) {
+      if (flips == 0 || control.expired()) break;
+      InitOptions other = options.init;
+      other.scaf_iterations = scaf_iterations;
+      control.report("init", 0);
+      record(initial_layout(V, F, P0, other, exact_newton(), control));
+      flips = constrain(P0, UV, fewest);
+    }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
       return finish(UV, why + ": " + describe_flips(fewest, F, UV, constraints), start);
     }
-    UV = W.topRows(n);
+    const std::vector<int> constrained = constrained_vertices();
 
     // 7. lower the distortion with the constrained vertices fixed, staying injective.
     control.report("sd_optimizer", 0);
@@ -356,6 +378,10 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
   for (const double strength : options.pull_strengths)
     if (!(strength > 0 && std::isfinite(strength)))
       throw InputError("Options::pull_strengths must be positive and finite, got " + std::to_string(strength));
+  for (const int scaf_iterations : options.restart_inits)
+    if (scaf_iterations < -1)
+      throw InputError("Options::restart_inits must be SCAF iteration counts (-1 = to convergence), got " +
+                       std::to_string(scaf_iterations));
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
   if (options.time_limit_s > 0)
     pipeline.control.deadline = StageControl::Clock::now() +

@@ -120,9 +120,10 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
         }
   Options options;
   options.pull_strengths = {1, 4};
-  // One "pull" stage per attempt: no farthest-first groups, no turning legs.
+  // One "pull" stage per attempt: no farthest-first groups, no turning legs; one P0.
   options.pull_groups = 1;
   options.pull_path_steps = 1;
+  options.restart_inits = {};
   // Flips left by each attempt: the jump, then one pull per strength with projected Newton steps
   // and one with Hybrid's (the default pull_methods), each followed by flip removal.
   auto left_by_attempt_of = [](const Result& r) {
@@ -185,8 +186,34 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
   patient.remesh_stall_rounds = 3;
   CHECK(rounds_after_a_stall(solve(e.data.V, e.data.F, mirrored, patient)) > 0);
 
+  // Every attempt fails, so each init of restart_inits starts them all over from its P0: an
+  // "init" stage, then as many attempts again. The result is the fewest flips over all of them.
+  Options restarted = options;
+  restarted.restart_inits = {0, 2};
+  const Result again = solve(e.data.V, e.data.F, mirrored, restarted);
+  REQUIRE_FALSE(again.success);
+  std::vector<std::vector<int>> left_by_start;
+  for (const StageStats& s : again.stages) {
+    if (s.stage == "init") left_by_start.emplace_back();
+    if (s.stage == "pull" || s.stage == "move") left_by_start.back().push_back(-1);
+    if (s.stage == "flip_removal") left_by_start.back().back() = s.flips_after;
+  }
+  REQUIRE(left_by_start.size() == 3);
+  CHECK(left_by_start[0] == left_by_attempt);  // the first start is the run without restarts
+  int fewest_overall = fewest;
+  for (const std::vector<int>& left : left_by_start) {
+    CHECK(left.size() == 5);
+    for (int l : left) CHECK(l > 0);
+    fewest_overall = std::min(fewest_overall, *std::min_element(left.begin(), left.end()));
+  }
+  CHECK_THAT(again.message, Catch::Contains(": " + std::to_string(fewest_overall) + " triangle(s) of P"));
+  CHECK(again.flips_after_move == result.flips_after_move);
+  CHECK(again.initial_energy == result.initial_energy);
+
   options.pull_strengths = {1, -2};
   CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options), Catch::Contains("pull_strengths"));
+  restarted.restart_inits = {-2};
+  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, restarted), Catch::Contains("restart_inits"));
 }
 
 TEST_CASE("solve: constrained vertices trading places are pulled farthest first", "[solve]") {
@@ -206,6 +233,7 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   hybrid.pull_methods = {SdMethod::Hybrid};
   Options without = hybrid;
   without.pull_groups = 1;
+  without.restart_inits = {};  // the other routes from the one P0
   const Result other_routes = solve(e.data.V, e.data.F, swapped, without);
   INFO(other_routes.message);
   CHECK_FALSE(other_routes.success);

@@ -13,7 +13,8 @@
 // vertex dragged many rings away), 5' restarts from the fitted P0 and pulls the constrained
 // vertices to their targets through injective layouts (pull_to_targets), then runs 5–6 again
 // from there: harder each time, then farthest first, then along turning paths (pull_path.hpp),
-// each of these with the step rules of Options::pull_methods in turn.
+// each of these with the step rules of Options::pull_methods in turn; if all of that fails, it
+// starts over from P0s made by other inits (Options::restart_inits).
 // Result::success is true only when verify() certifies the final layout: globally injective
 // (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
@@ -83,6 +84,13 @@ struct Options {
                             // against 85, L3 34 against 91). Which folds a case keeps is chaotic
                             // in the path: of the 260 benchmark cases up to 5k vertices, Newton
                             // alone lost 6 that Hybrid certifies and gained 1; both, 1 gained
+  std::vector<int> restart_inits = {0, -1};  // when every attempt above fails: all of steps 2–5'
+                            // again from a P0 made with each of these InitOptions::scaf_iterations
+                            // in turn (0 = Tutte only, -1 = SCAF to convergence); empty = none.
+                            // Which folds a case keeps is chaotic in where it starts: of the 19
+                            // benchmark cases (791bf3a) that finished every attempt uncertified,
+                            // Tutte's P0 certified 2 and the converged one 1. A failure then takes
+                            // up to three times as long
   double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 = none
   std::function<void(const Progress&)> progress;  // called from the solving thread
 };
