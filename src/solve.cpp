@@ -43,16 +43,15 @@ std::vector<int> constrained_corners(const Eigen::MatrixXi& F, const std::vector
 
 // "12 triangle(s) of P ∪ S flipped or degenerate (3 of the mesh, first face 17, all 3 in the fans
 // of constrained vertices 4, 9; 9 of the scaffold, ...)". union_bad is the exact count the
-// flip-removal loop already has for P ∪ S.
-std::string describe_flips(int union_bad, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,
-                           const ConstraintMap& constraints) {
-  const std::vector<int> bad = nonpositive_triangles(F, UV);
+// flip-removal loop already has for P ∪ S; bad = P's non-positive faces, folded = their
+// constrained corners (constrained_corners).
+std::string describe_flips(int union_bad, const Eigen::MatrixXi& F, const std::vector<int>& bad,
+                           const std::vector<int>& folded, const ConstraintMap& constraints) {
   const int mesh_bad = static_cast<int>(bad.size());
   std::ostringstream s;
   s << union_bad << " triangle(s) of P ∪ S flipped or degenerate (" << mesh_bad << " of the mesh";
   if (mesh_bad > 0) {
     s << ", first face " << bad.front();
-    const std::vector<int> folded = constrained_corners(F, bad, constraints);
     if (!folded.empty()) {
       const auto in_fans = std::count_if(bad.begin(), bad.end(), [&](int f) {
         return constraints.count(F(f, 0)) || constraints.count(F(f, 1)) || constraints.count(F(f, 2));
@@ -82,8 +81,9 @@ struct Pipeline {
   }
 
   // Stops with the layout as it is; a layout that is not certified is never called a success.
-  Result finish(const Eigen::MatrixX2d& UV, std::string message,
-                StageControl::Clock::time_point start) {
+  // union_flips_left > 0: the flips of P ∪ S the last stage left, described after the message.
+  Result finish(const Eigen::MatrixX2d& UV, std::string message, StageControl::Clock::time_point start,
+                int union_flips_left = 0) {
     result.uv = UV;
     // A vertex of no face is outside the problem, yet the similarity of step 2 moved it with
     // the rest: put it at (0, 0), as validation's warning tells the user.
@@ -93,8 +93,11 @@ struct Pipeline {
     result.certificate = verify(V, F, result.uv, constraints);
     result.energy = result.certificate.sd_energy;
     result.success = result.certificate.success();
-    if (result.certificate.flipped + result.certificate.degenerate > 0)
-      result.folded_constraints = constrained_corners(F, nonpositive_triangles(F, result.uv), constraints);
+    std::vector<int> bad;
+    if (result.certificate.flipped + result.certificate.degenerate > 0) bad = nonpositive_triangles(F, result.uv);
+    result.folded_constraints = constrained_corners(F, bad, constraints);
+    if (union_flips_left > 0)
+      message += ": " + describe_flips(union_flips_left, F, bad, result.folded_constraints, constraints);
     if (!result.success && message.empty()) message = "the layout is not certified: " + result.certificate.summary();
     result.message = result.success ? (message.empty() ? "certified: " : message + "; certified: ") +
                                           result.certificate.summary()
@@ -104,9 +107,9 @@ struct Pipeline {
   }
 
   // No deadline interrupts an exact verify, and up to four follow the last stop: flip removal's
-  // last count, the check of P alone, the failure's description and the certificate. The stages
-  // therefore stop that much earlier than the user's time limit (timed on P0: the ones that
-  // follow see P, or P ∪ S with its small scaffold, in some other layout).
+  // last count, the check of P alone, the certificate and, on failure, the list of P's flipped
+  // faces. The stages therefore stop that much earlier than the user's time limit (timed on P0:
+  // the ones that follow see P, or P ∪ S with its small scaffold, in some other layout).
   void reserve_time_for_verifying(const Eigen::MatrixX2d& P0) {
     if (control.deadline == StageControl::Clock::time_point::max()) return;
     const auto t = StageControl::Clock::now();
@@ -357,7 +360,7 @@ struct Pipeline {
     }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
-      return finish(UV, why + ": " + describe_flips(fewest, F, UV, constraints), start);
+      return finish(UV, why, start, fewest);
     }
     const std::vector<int> constrained = constrained_vertices();
 
