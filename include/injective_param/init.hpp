@@ -139,6 +139,11 @@ inline StageStats initial_layout(const Eigen::MatrixXd& V, const Eigen::MatrixXi
   UV = tutte_embedding(V, F, options.tutte);
   StageStats stats;
   stats.energy_before = symmetric_dirichlet(V, F, UV);
+  // Without an earlier iteration to go by, the first SCAF iteration would start whatever the time
+  // left, and at scale one outlasts a short limit by seconds. The Tutte solve is the bound it goes
+  // by: an iteration took 0.7, 0.8 and 0.4 times as long on the scaling set's 18k, 72k and 288k
+  // vertices (0.14 / 0.9 / 2.7 s against 0.2 / 1.2 / 7.0 s).
+  if (control.step_seconds == 0) control.step_seconds = seconds_since(start);
   if (options.scaf_iterations != 0) {
     sd.max_iterations = options.scaf_iterations > 0 ? options.scaf_iterations : 1000;
     sd.relative_tolerance = options.relative_tolerance;

@@ -70,7 +70,9 @@ const char* kSolveHelp =
     "  -o, --output OUT.obj   the layout: v lines as in MESH, one vt per vertex, f a/a b/b c/c\n"
     "  --report OUT.json      JSON report: success, certificate, per-stage statistics\n"
     "  --svg OUT.svg          picture of the layout (flipped triangles in red, targets circled)\n"
-    "  --time-limit S         stop after S seconds with the best layout so far (default: none)\n"
+    "  --time-limit S         stop S seconds after the start, reading the input included, with\n"
+    "                         the best layout so far (default: none); the initial Tutte layout\n"
+    "                         is always computed, and the files are written after the stop\n"
     "  --init-iterations K    SCAF iterations of the initial layout (default 5): -1 to\n"
     "                         convergence (at most 1000), 0 = Tutte only\n"
     "  --sd-tolerance T       the final distortion descent stops at the first iteration that\n"
@@ -280,11 +282,15 @@ int cmd_solve(int argc, char** argv) {
     if (options.sd.max_iterations < 0) throw UsageError("--sd-iterations must not be negative");
   }
 
+  const auto start = std::chrono::steady_clock::now();
   const ip::MeshData mesh = load_disk_mesh(mesh_path);
   const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh);
+  // The limit counts from the command's start: reading a 288k-vertex mesh takes half a second.
+  // (A budget already spent still leaves solve() a limit, which then returns its first layout.)
+  if (options.time_limit_s > 0)
+    options.time_limit_s = std::max(options.time_limit_s - ip::seconds_since(start), 1e-9);
 
   // Progress only once a run has lasted a second, and then at most twice a second.
-  const auto start = std::chrono::steady_clock::now();
   auto last = start;
   std::string last_stage;
   if (!args.has("--quiet"))
