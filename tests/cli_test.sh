@@ -70,6 +70,27 @@ OMP_THREAD_LIMIT=1 OMP_NUM_THREADS=1 "$CLI" solve "$EX/saddle.obj" "$EX/saddle.c
 OMP_NUM_THREADS=4 "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/t4.obj" --quiet >/dev/null 2>&1
 cmp -s "$TMP/t1.obj" "$TMP/s.obj" && cmp -s "$TMP/t4.obj" "$TMP/s.obj" && passed=$((passed + 1)) ||
   { failed=$((failed + 1)); echo "FAIL: solve gives other bits with another thread count"; }
+# The same on a mesh whose factorizations are supernodal (BLAS and CHOLMOD's OpenMP loops; the
+# saddle's are simplicial): a 100×100 grid, 10k vertices, three constraints.
+python3 - "$TMP" <<'PY'
+import math, sys
+n = 100
+with open(sys.argv[1] + "/big.obj", "w") as f:
+    for j in range(n):
+        for i in range(n):
+            x, y = i / (n - 1), j / (n - 1)
+            f.write(f"v {x:.6f} {y:.6f} {0.2 * math.sin(3 * x) * math.cos(2 * y):.6f}\n")
+    for j in range(n - 1):
+        for i in range(n - 1):
+            a = j * n + i + 1
+            f.write(f"f {a} {a + 1} {a + n + 1}\nf {a} {a + n + 1} {a + n}\n")
+with open(sys.argv[1] + "/big.constraints", "w") as f:
+    f.write(f"{20 * n + 20} 0.25 0.2\n{70 * n + 30} 0.2 0.75\n{50 * n + 80} 0.9 0.45\n")
+PY
+OMP_THREAD_LIMIT=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$CLI" solve "$TMP/big.obj" "$TMP/big.constraints" -o "$TMP/b1.obj" --quiet >/dev/null 2>&1
+expect 0 "^success: certified" -- env OMP_NUM_THREADS=4 OPENBLAS_NUM_THREADS=4 "$CLI" solve "$TMP/big.obj" "$TMP/big.constraints" -o "$TMP/b4.obj"
+cmp -s "$TMP/b1.obj" "$TMP/b4.obj" && passed=$((passed + 1)) ||
+  { failed=$((failed + 1)); echo "FAIL: solve gives other bits with another thread count (supernodal)"; }
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
 # check refuses what solve refuses, naming the file.
 expect 1 "^error: .*cw.txt: .*face 0.*clockwise" -- "$CLI" check "$EX/saddle.obj" "$TMP/cw.txt" "$TMP/s.obj"
