@@ -15,6 +15,12 @@
 // Why: two constrained vertices a few edges apart that trade places meet head-on on straight
 // lines, and the pull stalls with the mesh between them crushed; along these paths they turn
 // around each other instead.
+// Where it does not help: a triangle whose map reverses orientation has no rotation–stretch
+// split (its S has a negative eigenvalue), so it passes through a flat triangle on the way. A
+// mirrored arrangement lies entirely on the mirror's axis at t = 1/2, and a close pair that
+// trades places among far-away points (rather than among neighbours, which turn it) meets almost
+// head-on (0.0002 of their distance, against 0.49 inside a 3×3 grid). In the benchmark the
+// mirrored cases all certify before this route; all 8 fold failures are cyclic trades.
 #pragma once
 
 #include <Eigen/Core>
