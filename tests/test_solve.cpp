@@ -84,6 +84,19 @@ TEST_CASE("solve: a boundary vertex pulled through the interior", "[solve]") {
   }
 }
 
+// Each progress report names the stage that is running: in order, the reported names (repeats
+// merged) are a subsequence of the stages recorded (the init's SCAF iterations report "init", a
+// pull's "pull", step 7's "sd_optimizer").
+static void require_progress_names_stages(const std::vector<Progress>& calls, const Result& result) {
+  std::size_t next = 0;
+  for (std::size_t i = 0; i < calls.size(); ++i) {
+    if (i > 0 && calls[i].stage == calls[i - 1].stage) continue;
+    while (next < result.stages.size() && result.stages[next].stage != calls[i].stage) ++next;
+    INFO("report " << i << ": " << calls[i].stage);
+    REQUIRE(next < result.stages.size());
+  }
+}
+
 TEST_CASE("solve: constrained vertices dragged many rings away take the pull fallback", "[solve]") {
   const Example e = load("saddle.obj");
   const ConstraintMap constraints = read_constraints(std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle_scattered.constraints",
@@ -92,7 +105,10 @@ TEST_CASE("solve: constrained vertices dragged many rings away take the pull fal
   // half of this test): without it, only the pull through injective layouts works.
   Options options;
   options.flips.winslow_rounds = 0;
+  std::vector<Progress> calls;
+  options.progress = [&](const Progress& p) { calls.push_back(p); };
   const Result result = solve(e.data.V, e.data.F, constraints, options);
+  require_progress_names_stages(calls, result);
   auto pulled = [](const Result& r) {
     return std::any_of(r.stages.begin(), r.stages.end(),
                        [](const StageStats& s) { return s.stage == "pull" && s.iterations > 0; });
@@ -358,6 +374,7 @@ TEST_CASE("solve: time limit and progress", "[solve]") {
   }
   CHECK(calls.front().stage == "init");
   CHECK(calls.back().stage == "sd_optimizer");
+  require_progress_names_stages(calls, full);
 
   options.progress = nullptr;
   options.time_limit_s = 0.05;
@@ -368,5 +385,4 @@ TEST_CASE("solve: time limit and progress", "[solve]") {
   // Whatever it returns, success is only claimed for a certified layout.
   CHECK(limited.success == verify(e.data.V, e.data.F, limited.uv, constraints).success());
   CHECK(limited.uv.rows() == e.data.V.rows());
-  (void)full;
 }

@@ -147,7 +147,7 @@ inline StageStats initial_layout(const Eigen::MatrixXd& V, const Eigen::MatrixXi
   if (options.scaf_iterations != 0) {
     sd.max_iterations = options.scaf_iterations > 0 ? options.scaf_iterations : 1000;
     sd.relative_tolerance = options.relative_tolerance;
-    stats = minimize_symmetric_dirichlet(V, F, UV, {}, sd, control);
+    stats = sd_detail::scaf_loop(V, F, UV, {}, nullptr, 0, 0, sd, control, "init");
   } else {
     stats.energy_after = stats.energy_before;
   }

@@ -612,11 +612,12 @@ namespace sd_detail {
 // each iteration, so that the pull tightens as the vertices arrive.
 inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::MatrixX2d& UV,
                             const std::vector<int>& fixed, const ConstraintMap* pull, double pull_strength,
-                            double pull_tolerance, const SdOptions& options, const StageControl& control) {
+                            double pull_tolerance, const SdOptions& options, const StageControl& control,
+                            const char* stage) {
   using Clock = StageControl::Clock;
   const auto start = Clock::now();
   StageStats stats;
-  stats.stage = "sd_optimizer";
+  stats.stage = stage;  // also the name progress reports: "init", "pull" or "sd_optimizer"
   const int n = static_cast<int>(UV.rows());
   if (V.rows() != n) throw InputError("sd_optimizer: V and UV have different numbers of rows");
   for (int v : fixed)
@@ -747,7 +748,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     mesh_energy = next.mesh;
     stats.history.push_back(mesh_energy);
     ++stats.iterations;
-    control.report("sd_optimizer", static_cast<double>(iteration + 1) / options.max_iterations);
+    control.report(stage, static_cast<double>(iteration + 1) / options.max_iterations);
     const double decrease = (current.total - next.total) / current.total;
     const bool still_slim = options.method == SdMethod::Hybrid && method == SdMethod::Slim;
     if (still_slim && decrease < options.hybrid_switch) {
@@ -768,15 +769,13 @@ inline StageStats minimize_symmetric_dirichlet(const Eigen::MatrixXd& V, const E
                                                Eigen::MatrixX2d& UV, const std::vector<int>& fixed,
                                                const SdOptions& options = {},
                                                const StageControl& control = {}) {
-  return sd_detail::scaf_loop(V, F, UV, fixed, nullptr, 0, 0, options, control);
+  return sd_detail::scaf_loop(V, F, UV, fixed, nullptr, 0, 0, options, control, "sd_optimizer");
 }
 
 inline StageStats pull_to_targets(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::MatrixX2d& UV,
                                   const ConstraintMap& targets, double strength, double tolerance,
                                   const SdOptions& options = {}, const StageControl& control = {}) {
-  StageStats stats = sd_detail::scaf_loop(V, F, UV, {}, &targets, strength, tolerance, options, control);
-  stats.stage = "pull";
-  return stats;
+  return sd_detail::scaf_loop(V, F, UV, {}, &targets, strength, tolerance, options, control, "pull");
 }
 
 }  // namespace injective_param
