@@ -385,11 +385,16 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
     if (scaf_iterations < -1)
       throw InputError("Options::restart_inits must be SCAF iteration counts (-1 = to convergence), got " +
                        std::to_string(scaf_iterations));
+  if (!(options.time_limit_s >= 0))
+    throw InputError("Options::time_limit_s must be 0 (none) or positive, got " + std::to_string(options.time_limit_s));
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
-  if (options.time_limit_s > 0)
-    pipeline.control.deadline = StageControl::Clock::now() +
-                                std::chrono::duration_cast<StageControl::Clock::duration>(
-                                    std::chrono::duration<double>(options.time_limit_s));
+  // A limit past the clock's range (about 292 years of nanoseconds from its epoch) is none: the
+  // sum would overflow into the past and stop the run at once.
+  const auto now = StageControl::Clock::now();
+  const double seconds_left_on_clock = std::chrono::duration<double>(StageControl::Clock::time_point::max() - now).count();
+  if (options.time_limit_s > 0 && options.time_limit_s < 0.5 * seconds_left_on_clock)
+    pipeline.control.deadline = now + std::chrono::duration_cast<StageControl::Clock::duration>(
+                                          std::chrono::duration<double>(options.time_limit_s));
   if (options.progress)
     pipeline.control.progress = [&options](const std::string& stage, double fraction) {
       options.progress(Progress{stage, fraction});

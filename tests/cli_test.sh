@@ -97,6 +97,8 @@ expect 1 "^error: .*cw.txt: .*face 0.*clockwise" -- "$CLI" check "$EX/saddle.obj
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
 expect 1 "^error: .*--time-limit" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit -3
+expect 1 "^error: .*--time-limit expects a number, got '0x10'" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit 0x10
+expect 0 "^success: certified" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit 1e300
 expect 1 "^error: .*--sd-tolerance must not be negative" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --sd-tolerance -1e-5
 expect 1 "^error: .*--sd-iterations expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --sd-iterations 2.5
 # Step 7's options reach step 7: no iteration with --sd-iterations 0, at most 2 with 2 (and a

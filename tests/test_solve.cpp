@@ -385,4 +385,16 @@ TEST_CASE("solve: time limit and progress", "[solve]") {
   // Whatever it returns, success is only claimed for a certified layout.
   CHECK(limited.success == verify(e.data.V, e.data.F, limited.uv, constraints).success());
   CHECK(limited.uv.rows() == e.data.V.rows());
+
+  // A budget past the clock's range is no limit (it used to overflow into an expired deadline).
+  for (const double huge : {1e10, 1e308, std::numeric_limits<double>::infinity()}) {
+    options.time_limit_s = huge;
+    const Result unlimited = solve(e.data.V, e.data.F, constraints, options);
+    CHECK(unlimited.success == full.success);
+    CHECK(unlimited.uv == full.uv);
+  }
+  for (const double bad : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    options.time_limit_s = bad;
+    CHECK_THROWS_WITH(solve(e.data.V, e.data.F, constraints, options), Catch::Contains("time_limit_s"));
+  }
 }

@@ -91,7 +91,8 @@ struct Options {
                             // benchmark cases (791bf3a) that finished every attempt uncertified,
                             // Tutte's P0 certified 2 and the converged one 1. A failure then takes
                             // up to three times as long
-  double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 = none.
+  double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 or
+                               // a budget beyond the clock's range (centuries) = none; < 0 is an InputError.
                                // The Tutte embedding is always computed (288k vertices: 7 s)
   std::function<void(const Progress&)> progress;  // called from the solving thread
 };

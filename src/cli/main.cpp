@@ -140,12 +140,15 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
   return args;
 }
 
+// Decimal only, as in the input files: stod would also take hexadecimal ("0x10" = 16).
 double parse_number(const std::string& option, const std::string& text) {
-  try {
-    size_t used = 0;
-    const double x = std::stod(text, &used);
-    if (used == text.size() && std::isfinite(x)) return x;
-  } catch (const std::exception&) {
+  if (text.find_first_of("xX") == std::string::npos) {
+    try {
+      size_t used = 0;
+      const double x = std::stod(text, &used);
+      if (used == text.size() && std::isfinite(x)) return x;
+    } catch (const std::exception&) {
+    }
   }
   throw UsageError("option " + option + " expects a number, got '" + text + "'");
 }
