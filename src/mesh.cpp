@@ -20,6 +20,7 @@ namespace {
 // the energy stay finite and normal in double precision.
 constexpr double kLargestCoordinate = 1e25;
 constexpr double kSmallestExtent = 1e-25;
+constexpr double kSmallestTargetSpan = 1e-9;  // relative to the targets' distance from the origin
 
 struct UnionFind {
   std::vector<int> parent;
@@ -314,6 +315,27 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
         << "): no injective layout can meet both";
       throw InputError(s.str());
     }
+  // The fitted layout spans what the targets span: too small a span and the distortion energy
+  // overflows (as for a mesh below kSmallestExtent); too small beside the targets' distance from
+  // the origin and the layout between them has too few bits (two targets one ulp apart collapsed
+  // P0's boundary onto itself).
+  if (constraints.size() >= 2) {
+    Eigen::Vector2d low = constraints.begin()->second, high = low;
+    for (const auto& [v, target] : constraints) low = low.cwiseMin(target), high = high.cwiseMax(target);
+    const double span = (high - low).maxCoeff();
+    const double distance = std::max(low.cwiseAbs().maxCoeff(), high.cwiseAbs().maxCoeff());
+    if (!(span >= kSmallestExtent) || !(span >= kSmallestTargetSpan * distance)) {
+      std::ostringstream s;
+      s.precision(3);
+      s << "the " << constraints.size() << " constraint targets span only " << span;
+      if (span >= kSmallestExtent)
+        s << " at " << distance << " from the origin: too close together for the layout between them in double "
+                                   "precision (the span must be at least 1e-9 of that distance; move them nearer the origin)";
+      else
+        s << ": below the supported range (>= 1e-25; scale them up)";
+      throw InputError(s.str());
+    }
+  }
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     std::array<Point, 3> p;
     bool all = true;

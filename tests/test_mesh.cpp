@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <limits>
 
 using namespace injective_param;
@@ -188,4 +189,15 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, huge), Contains("vertex 3") && Contains("supported range"));
   ConstraintMap isolated{{9, {7, 7}}};  // vertex 9 exists (10 vertices) but is in no face
   REQUIRE_THROWS_WITH(validate_constraints(F, 10, isolated), Contains("vertex 9") && Contains("no face"));
+
+  // Targets spanning too little: the energy would overflow, or the layout between them would be
+  // below double precision (one ulp apart: P0's boundary collapsed onto itself).
+  ConstraintMap tiny{{0, {0, 0}}, {8, {1e-100, 1e-100}}};
+  REQUIRE_THROWS_WITH(validate_constraints(F, 9, tiny), Contains("span only 1e-100") && Contains("1e-25"));
+  ConstraintMap ulp{{0, {1, 1}}, {8, {std::nextafter(1.0, 2.0), 1}}};
+  REQUIRE_THROWS_WITH(validate_constraints(F, 9, ulp), Contains("span only 2.22e-16 at 1 from the origin"));
+  ConstraintMap far{{0, {1e20, 1e20}}, {8, {1e20 + 1e12, 1e20}}};  // 1e-8 of the distance: enough
+  CHECK_NOTHROW(validate_constraints(F, 9, far));
+  ConstraintMap small{{0, {0, 0}}, {8, {1e-20, 1e-20}}};  // small, but near the origin: fine
+  CHECK_NOTHROW(validate_constraints(F, 9, small));
 }

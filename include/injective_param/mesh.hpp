@@ -17,8 +17,10 @@
 //                                    which get UV (0, 0)) for the caller to print.
 //   validate_constraints(F, n, C)    throws InputError for an index out of range, a vertex of no
 //                                    face, a target that is not finite or beyond 1e25, two
-//                                    vertices sharing a target, or a face whose three corners are
-//                                    constrained to a clockwise or collinear triangle.
+//                                    vertices sharing a target, targets spanning less than 1e-25
+//                                    or less than 1e-9 of their distance from the origin, or a
+//                                    face whose three corners are constrained to a clockwise or
+//                                    collinear triangle.
 #pragma once
 
 #include <injective_param/errors.hpp>
