@@ -252,12 +252,31 @@ struct MeshBuilder {
     coords.insert(coords.end(), xyz, xyz + 3);
   }
 
-  // Corners are 0-based and already checked. The fan around the first corner keeps the
-  // polygon's orientation in every triangle.
+  // Corners are 0-based and already checked. A fan keeps the polygon's orientation in every
+  // triangle. Around the first corner, unless that fan has a triangle of zero area (a straight
+  // angle next to it, as where a quad's edge carries a midpoint), which the validation would
+  // refuse: then around the first corner whose fan has none (when the corners' vertices are read
+  // already; a PLY may list its faces first).
   void add_polygon(const std::vector<int>& corners) {
-    if (corners.size() > 3) ++polygons_fanned;
-    for (size_t k = 1; k + 1 < corners.size(); ++k)
-      triangles.insert(triangles.end(), {corners[0], corners[k], corners[k + 1]});
+    const size_t n = corners.size();
+    if (n > 3) ++polygons_fanned;
+    const bool points_read =
+        std::all_of(corners.begin(), corners.end(), [&](int corner) { return corner < num_vertices(); });
+    auto point = [&](size_t k) { return Eigen::Vector3d(&coords[3 * static_cast<size_t>(corners[k % n])]); };
+    auto fan_has_zero_area = [&](size_t apex) {
+      for (size_t k = 1; k + 1 < n; ++k)
+        if (has_zero_area(point(apex), point(apex + k), point(apex + k + 1))) return true;
+      return false;
+    };
+    size_t apex = 0;
+    if (n > 3 && points_read && fan_has_zero_area(0))
+      for (size_t other = 1; other < n; ++other)
+        if (!fan_has_zero_area(other)) {
+          apex = other;
+          break;
+        }
+    for (size_t k = 1; k + 1 < n; ++k)
+      triangles.insert(triangles.end(), {corners[apex], corners[(apex + k) % n], corners[(apex + k + 1) % n]});
   }
 
   MeshData finish(const std::string& path) const {

@@ -233,6 +233,11 @@ std::string Topology::why_not_disk() const {
   return out.empty() ? out : "not a topological disk: " + out;
 }
 
+bool has_zero_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+  return !((b - a).cross(c - a).norm() > 1e-14 * longest2);
+}
+
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   check_shapes(&V, F, static_cast<int>(V.rows()));
   for (Eigen::Index i = 0; i < V.rows(); ++i)
@@ -257,20 +262,16 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
     throw InputError(s.str());
   }
 
-  // Zero area in 3D has no rest shape to measure distortion against. Relative to the longest
-  // edge so that a sliver rounded to a line is caught too.
+  // Zero area in 3D has no rest shape to measure distortion against.
   int zero_area = 0;
   Eigen::Index first_zero = -1;
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
-    const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-    const double twice_area = (b - a).cross(c - a).norm();
-    if (!(twice_area > 1e-14 * longest2)) {
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    if (has_zero_area(V.row(F(f, 0)), V.row(F(f, 1)), V.row(F(f, 2))))
       if (zero_area++ == 0) first_zero = f;
-    }
-  }
   if (zero_area > 0)
-    throw InputError(std::to_string(zero_area) + " face(s) with zero 3D area, first " + face_string(F, first_zero));
+    throw InputError(std::to_string(zero_area) +
+                     " face(s) with zero 3D area, to rounding (height at most 1e-14 of the longest edge), first " +
+                     face_string(F, first_zero));
 
   std::vector<std::string> warnings;
   if (t.num_referenced_vertices < t.num_vertices) {

@@ -184,7 +184,7 @@ bad_mesh nonmanifold.obj "non-manifold edge" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 
 bad_mesh bowtie.obj "non-manifold vertex.*vertex 0" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv -1 0 0\nv 0 -1 0\nf 1 2 3\nf 1 4 5\n"
 bad_mesh closed.obj "no boundary.*Euler characteristic 2" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 1 4 3\n"
 bad_mesh twoparts.obj "2 connected components" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 0 0\nv 6 0 0\nv 5 1 0\nf 1 2 3\nf 4 5 6\n"
-bad_mesh zeroarea.obj "zero 3D area.*face 1" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 4 2\n"
+bad_mesh zeroarea.obj "zero 3D area, to rounding.*face 1" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 4 2\n"
 bad_mesh orient.obj "opposite orientation" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 -1 0\nf 1 2 3\nf 1 2 4\n"
 bad_mesh lowest.obj ":4: relative vertex index -9223372036854775808" "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -9223372036854775808\nv 1 1 0\n"
 bad_mesh huge.obj "vertex 1 has a coordinate beyond the supported range" "v 0 0 0\nv 1e160 0 0\nv 0 1e160 0\nf 1 2 3\n"

@@ -267,6 +267,25 @@ TEST_CASE("OBJ polygons are fan-triangulated with a warning", "[io]") {
   CHECK_THAT(data.warnings[0], Contains("1 polygons with more than 3 corners were fan-triangulated"));
 }
 
+TEST_CASE("A polygon with a straight angle is fanned around a corner whose fan has no flat triangle", "[io]") {
+  TempDir dir;
+  // Corner 2 of the pentagon is a straight angle: the fan around corner 1 would hold the flat
+  // triangle (1, 2, 3), which validate_disk_mesh refuses; around corner 2 it holds none.
+  const std::string pentagon = "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 2 1 0\nv 0 1 0\n";
+  const MeshData data = read_mesh(dir.file("pentagon.obj", pentagon + "f 1 2 3 4 5\n"));
+  Eigen::MatrixXi expected(3, 3);
+  expected << 1, 2, 3, 1, 3, 4, 1, 4, 0;
+  CHECK(data.F == expected);
+  CHECK_NOTHROW(validate_disk_mesh(data.V, data.F));
+  // The same in PLY, where the faces may come before the vertices: then the first corner's fan.
+  const MeshData ply = read_mesh(dir.file("pentagon.ply",
+                                          "ply\nformat ascii 1.0\nelement face 1\nproperty list uchar int vertex_indices\n"
+                                          "element vertex 5\nproperty double x\nproperty double y\nproperty double z\n"
+                                          "end_header\n5 0 1 2 3 4\n0 0 0\n1 0 0\n2 0 0\n2 1 0\n0 1 0\n"));
+  CHECK(ply.F.row(0) == Eigen::RowVector3i(0, 1, 2));
+  REQUIRE_THROWS_WITH(validate_disk_mesh(ply.V, ply.F), Contains("zero 3D area") && Contains("face 0"));
+}
+
 TEST_CASE("OFF polygons are fan-triangulated too; counts may share the OFF line", "[io]") {
   TempDir dir;
   const MeshData data =

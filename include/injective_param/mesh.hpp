@@ -13,8 +13,9 @@
 //   validate_disk_mesh(V, F)         throws InputError unless (V, F) is a usable disk: finite
 //                                    coordinates of magnitude <= 1e25, faces spanning >= 1e-25,
 //                                    manifold, one component, one boundary loop, χ = 1, no face
-//                                    of zero 3D area. Returns warnings (unreferenced vertices,
-//                                    which get UV (0, 0)) for the caller to print.
+//                                    of zero 3D area (to rounding: height <= 1e-14 of its longest
+//                                    edge). Returns warnings (unreferenced vertices, which get
+//                                    UV (0, 0)) for the caller to print.
 //   validate_constraints(F, n, C)    throws InputError for an index out of range, a vertex of no
 //                                    face, a target that is not finite or beyond 1e25, two
 //                                    vertices sharing a target, targets spanning less than 1e-25
@@ -79,6 +80,9 @@ Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices);
 std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices);
 
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F);
+// A 3D triangle of zero area to rounding: twice its area at most 1e-14 of its longest edge squared
+// (so a sliver rounded to a line counts too). validate_disk_mesh refuses such faces.
+bool has_zero_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const ConstraintMap& constraints);
 
 }  // namespace injective_param
