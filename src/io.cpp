@@ -6,6 +6,8 @@
 // file means) and round-trip doubles exactly.
 #include <injective_param/io.hpp>
 
+#include <Eigen/Geometry>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -252,31 +254,50 @@ struct MeshBuilder {
     coords.insert(coords.end(), xyz, xyz + 3);
   }
 
-  // Corners are 0-based and already checked. A fan keeps the polygon's orientation in every
-  // triangle. Around the first corner, unless that fan has a triangle of zero area (a straight
-  // angle next to it, as where a quad's edge carries a midpoint), which the validation would
-  // refuse: then around the first corner whose fan has none (when the corners' vertices are read
-  // already; a PLY may list its faces first).
+  // Corners are 0-based and already checked. Fanned around the first corner, unless that fan has
+  // a triangle of zero area (a straight angle next to it, as where a quad's edge carries a
+  // midpoint), which the validation would refuse: then around the first corner whose fan has
+  // none and turns every triangle the polygon's way (its Newell normal), so that a non-convex
+  // polygon is not folded onto itself. Only once the corners' vertices are read (a PLY may list
+  // its faces first).
   void add_polygon(const std::vector<int>& corners) {
     const size_t n = corners.size();
-    if (n > 3) ++polygons_fanned;
-    const bool points_read =
-        std::all_of(corners.begin(), corners.end(), [&](int corner) { return corner < num_vertices(); });
+    size_t apex = 0;
+    if (n > 3) {
+      ++polygons_fanned;
+      const bool points_read =
+          std::all_of(corners.begin(), corners.end(), [&](int corner) { return corner < num_vertices(); });
+      if (points_read) apex = fan_apex(corners);
+    }
+    for (size_t k = 1; k + 1 < n; ++k)
+      triangles.insert(triangles.end(), {corners[apex], corners[(apex + k) % n], corners[(apex + k + 1) % n]});
+  }
+
+  size_t fan_apex(const std::vector<int>& corners) const {
+    const size_t n = corners.size();
     auto point = [&](size_t k) { return Eigen::Vector3d(&coords[3 * static_cast<size_t>(corners[k % n])]); };
     auto fan_has_zero_area = [&](size_t apex) {
       for (size_t k = 1; k + 1 < n; ++k)
         if (has_zero_area(point(apex), point(apex + k), point(apex + k + 1))) return true;
       return false;
     };
-    size_t apex = 0;
-    if (n > 3 && points_read && fan_has_zero_area(0))
-      for (size_t other = 1; other < n; ++other)
-        if (!fan_has_zero_area(other)) {
-          apex = other;
-          break;
-        }
-    for (size_t k = 1; k + 1 < n; ++k)
-      triangles.insert(triangles.end(), {corners[apex], corners[(apex + k) % n], corners[(apex + k + 1) % n]});
+    if (!fan_has_zero_area(0)) return 0;
+    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+    for (size_t k = 0; k < n; ++k) normal += point(k).cross(point(k + 1));
+    if (!(normal.norm() > 0)) return 0;
+    normal.normalize();
+    auto fan_keeps_orientation = [&](size_t apex) {
+      for (size_t k = 1; k + 1 < n; ++k) {
+        const Eigen::Vector3d a = point(apex), b = point(apex + k), c = point(apex + k + 1);
+        const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+        if (!((b - a).cross(c - a).dot(normal) > 1e-14 * longest2)) return false;
+      }
+      return true;
+    };
+    // Turning the normal's way by more than rounding implies a nonzero area.
+    for (size_t apex = 1; apex < n; ++apex)
+      if (fan_keeps_orientation(apex)) return apex;
+    return 0;
   }
 
   MeshData finish(const std::string& path) const {

@@ -20,7 +20,7 @@ namespace {
 // the energy stay finite and normal in double precision.
 constexpr double kLargestCoordinate = 1e25;
 constexpr double kSmallestExtent = 1e-25;
-constexpr double kSmallestTargetSpan = 1e-9;  // relative to the targets' distance from the origin
+constexpr double kSmallestLayoutSpan = 1e-9;  // relative to the targets' distance from the origin
 
 struct UnionFind {
   std::vector<int> parent;
@@ -316,27 +316,6 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
         << "): no injective layout can meet both";
       throw InputError(s.str());
     }
-  // The fitted layout spans what the targets span: too small a span and the distortion energy
-  // overflows (as for a mesh below kSmallestExtent); too small beside the targets' distance from
-  // the origin and the layout between them has too few bits (two targets one ulp apart collapsed
-  // P0's boundary onto itself).
-  if (constraints.size() >= 2) {
-    Eigen::Vector2d low = constraints.begin()->second, high = low;
-    for (const auto& [v, target] : constraints) low = low.cwiseMin(target), high = high.cwiseMax(target);
-    const double span = (high - low).maxCoeff();
-    const double distance = std::max(low.cwiseAbs().maxCoeff(), high.cwiseAbs().maxCoeff());
-    if (!(span >= kSmallestExtent) || !(span >= kSmallestTargetSpan * distance)) {
-      std::ostringstream s;
-      s.precision(3);
-      s << "the " << constraints.size() << " constraint targets span only " << span;
-      if (span >= kSmallestExtent)
-        s << " at " << distance << " from the origin: too close together for the layout between them in double "
-                                   "precision (the span must be at least 1e-9 of that distance; move them nearer the origin)";
-      else
-        s << ": below the supported range (>= 1e-25; scale them up)";
-      throw InputError(s.str());
-    }
-  }
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     std::array<Point, 3> p;
     bool all = true;
@@ -351,7 +330,47 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
       throw InputError(face_string(F, f) + ": all three corners are constrained, to a " +
                        (o == CGAL::COLLINEAR ? "degenerate (collinear)" : "clockwise") +
                        " triangle; no flip-free layout can meet these constraints");
+    // Counter-clockwise but flat to rounding: its distortion energy would overflow.
+    auto lifted = [&](int c) { return Eigen::Vector3d(p[c].x(), p[c].y(), 0); };
+    if (has_zero_area(lifted(0), lifted(1), lifted(2)))
+      throw InputError(face_string(F, f) +
+                       ": all three corners are constrained, to a triangle of zero area to rounding (height at "
+                       "most 1e-14 of its longest edge); its distortion would be unbounded");
   }
+}
+
+void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
+  if (constraints.empty()) return;
+  Eigen::Vector2d low = constraints.begin()->second, high = low;
+  for (const auto& [v, target] : constraints) low = low.cwiseMin(target), high = high.cwiseMax(target);
+  const double distance = std::max(low.cwiseAbs().maxCoeff(), high.cwiseAbs().maxCoeff());
+  std::ostringstream s;
+  s.precision(3);
+  if (constraints.size() >= 2) {
+    // The similarity fit scales P0 so that it spans at least what the targets span.
+    const double span = (high - low).maxCoeff();
+    const bool too_small = !(span >= kSmallestExtent), too_close = !(span >= kSmallestLayoutSpan * distance);
+    if (!too_small && !too_close) return;
+    s << "the " << constraints.size() << " constraint targets span only " << span;
+    if (too_close)
+      s << " at " << distance << " from the origin (largest |u| or |v|): too close together for the layout "
+        << "between them in double precision (the span must be at least 1e-9 of that distance; move them nearer "
+        << "the origin" << (too_small ? " and scale them up" : "") << ")";
+    else
+      s << ": below the supported range (>= 1e-25; scale them up)";
+  } else {
+    // One target only translates P0, which keeps about the mesh's own size.
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) lo = lo.cwiseMin(V.row(F(f, c)).transpose()), hi = hi.cwiseMax(V.row(F(f, c)).transpose());
+    const double size = (hi - lo).maxCoeff();
+    if (size >= kSmallestLayoutSpan * distance) return;
+    s << "the target of vertex " << constraints.begin()->first << " is " << distance
+      << " from the origin (largest |u| or |v|), but the layout around it is only about the mesh's size, " << size
+      << ": too small beside that distance for double precision (at least 1e-9 of it; move the target nearer the "
+         "origin or scale the mesh up)";
+  }
+  throw InputError(s.str());
 }
 
 }  // namespace injective_param

@@ -378,6 +378,7 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
              const Options& options) {
   validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
+  validate_layout_range(V, F, constraints);
   for (const double strength : options.pull_strengths)
     if (!(strength > 0 && std::isfinite(strength)))
       throw InputError("Options::pull_strengths must be positive and finite, got " + std::to_string(strength));
@@ -385,8 +386,11 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
     if (scaf_iterations < -1)
       throw InputError("Options::restart_inits must be SCAF iteration counts (-1 = to convergence), got " +
                        std::to_string(scaf_iterations));
-  if (!(options.time_limit_s >= 0))
-    throw InputError("Options::time_limit_s must be 0 (none) or positive, got " + std::to_string(options.time_limit_s));
+  if (!(options.time_limit_s >= 0)) {
+    std::ostringstream s;
+    s << "Options::time_limit_s must be 0 (none) or positive, got " << options.time_limit_s;
+    throw InputError(s.str());
+  }
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
   // A limit past the clock's range (about 292 years of nanoseconds from its epoch) is none: the
   // sum would overflow into the past and stop the run at once.

@@ -92,6 +92,10 @@ expect 0 "^success: certified" -- env OMP_NUM_THREADS=4 OPENBLAS_NUM_THREADS=4 "
 cmp -s "$TMP/b1.obj" "$TMP/b4.obj" && passed=$((passed + 1)) ||
   { failed=$((failed + 1)); echo "FAIL: solve gives other bits with another thread count (supernodal)"; }
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
+# solve refuses targets too close for double precision, naming the file; check verifies them.
+printf '0 1 1\n38 1.0000000000000002 1\n' >"$TMP/ulp.txt"
+expect 1 "^error: .*ulp.txt: the 2 constraint targets span only 2.22e-16" -- "$CLI" solve "$EX/saddle.obj" "$TMP/ulp.txt" -o "$TMP/u.obj"
+expect 2 "^injective; .*residual .* over tolerance" -- "$CLI" check "$EX/saddle.obj" "$TMP/ulp.txt" "$TMP/s.obj"
 # check refuses what solve refuses, naming the file.
 expect 1 "^error: .*cw.txt: .*face 0.*clockwise" -- "$CLI" check "$EX/saddle.obj" "$TMP/cw.txt" "$TMP/s.obj"
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"

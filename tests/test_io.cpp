@@ -2,6 +2,8 @@
 // every kind of bad input gets a message naming the file, the line and the problem.
 #include <injective_param/io.hpp>
 
+#include <Eigen/Geometry>
+
 #include <catch2/catch.hpp>
 
 #include <atomic>
@@ -284,6 +286,20 @@ TEST_CASE("A polygon with a straight angle is fanned around a corner whose fan h
                                           "end_header\n5 0 1 2 3 4\n0 0 0\n1 0 0\n2 0 0\n2 1 0\n0 1 0\n"));
   CHECK(ply.F.row(0) == Eigen::RowVector3i(0, 1, 2));
   REQUIRE_THROWS_WITH(validate_disk_mesh(ply.V, ply.F), Contains("zero 3D area") && Contains("face 0"));
+  // An L with a midpoint on its bottom edge (corners numbered as in the file): the fans around
+  // corners 1–3 hold a flat triangle, corner 4's folds (2,1), (1,1), (1,2) back over the L
+  // (clockwise); the reflex corner 5's does neither.
+  const MeshData ell = read_mesh(dir.file("ell.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\n"
+                                                     "f 1 2 3 4 5 6 7\n"));
+  REQUIRE(ell.F.rows() == 5);
+  double area = 0;
+  for (Eigen::Index f = 0; f < ell.F.rows(); ++f) {
+    const Eigen::Vector3d a = ell.V.row(ell.F(f, 0)), b = ell.V.row(ell.F(f, 1)), c = ell.V.row(ell.F(f, 2));
+    const double z = (b - a).cross(c - a).z() / 2;
+    CHECK(z > 0);  // every triangle counter-clockwise, as the L
+    area += z;
+  }
+  CHECK(area == Approx(3.0));  // and together they cover the L once
 }
 
 TEST_CASE("OFF polygons are fan-triangulated too; counts may share the OFF line", "[io]") {

@@ -179,6 +179,10 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, cw), Contains("face 0") && Contains("clockwise"));
   ConstraintMap flat{{0, {0, 0}}, {1, {1, 1}}, {4, {2, 2}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, flat), Contains("face 0") && Contains("collinear"));
+  ConstraintMap thin{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-300}}};  // CCW, but flat to rounding
+  REQUIRE_THROWS_WITH(validate_constraints(F, 9, thin), Contains("face 0") && Contains("zero area to rounding"));
+  ConstraintMap sliver{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-12}}};  // thin, but 100 times the bound
+  CHECK_NOTHROW(validate_constraints(F, 9, sliver));
   ConstraintMap same{{2, {0.25, 0.5}}, {7, {0.25, 0.5}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, same), Contains("vertices 2 and 7"));
   ConstraintMap range{{9, {0, 0}}};
@@ -190,14 +194,31 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
   ConstraintMap isolated{{9, {7, 7}}};  // vertex 9 exists (10 vertices) but is in no face
   REQUIRE_THROWS_WITH(validate_constraints(F, 10, isolated), Contains("vertex 9") && Contains("no face"));
 
+}
+
+TEST_CASE("validate_layout_range refuses layouts below double precision or a finite energy", "[mesh]") {
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+  grid3(V, F);  // 2 units across
   // Targets spanning too little: the energy would overflow, or the layout between them would be
-  // below double precision (one ulp apart: P0's boundary collapsed onto itself).
+  // below double precision (one ulp apart: P0's boundary collapsed onto itself). `check` verifies
+  // any layout exactly, so only solve() asks: validate_constraints takes them.
   ConstraintMap tiny{{0, {0, 0}}, {8, {1e-100, 1e-100}}};
-  REQUIRE_THROWS_WITH(validate_constraints(F, 9, tiny), Contains("span only 1e-100") && Contains("1e-25"));
+  REQUIRE_THROWS_WITH(validate_layout_range(V, F, tiny), Contains("span only 1e-100") && Contains("1e-25"));
+  CHECK_NOTHROW(validate_constraints(F, 9, tiny));
   ConstraintMap ulp{{0, {1, 1}}, {8, {std::nextafter(1.0, 2.0), 1}}};
-  REQUIRE_THROWS_WITH(validate_constraints(F, 9, ulp), Contains("span only 2.22e-16 at 1 from the origin"));
-  ConstraintMap far{{0, {1e20, 1e20}}, {8, {1e20 + 1e12, 1e20}}};  // 1e-8 of the distance: enough
-  CHECK_NOTHROW(validate_constraints(F, 9, far));
+  REQUIRE_THROWS_WITH(validate_layout_range(V, F, ulp), Contains("span only 2.22e-16 at 1 from the origin"));
+  CHECK_NOTHROW(validate_constraints(F, 9, ulp));
+  ConstraintMap neither{{0, {1e20, 1e20}}, {8, {1e20 + 1e12, 1e20}}};  // 1e-8 of the distance: enough
+  CHECK_NOTHROW(validate_layout_range(V, F, neither));
   ConstraintMap small{{0, {0, 0}}, {8, {1e-20, 1e-20}}};  // small, but near the origin: fine
-  CHECK_NOTHROW(validate_constraints(F, 9, small));
+  CHECK_NOTHROW(validate_layout_range(V, F, small));
+  ConstraintMap far_and_small{{0, {1e10, 0}}, {8, {1e10, 1e-26}}};
+  REQUIRE_THROWS_WITH(validate_layout_range(V, F, far_and_small),
+                      Contains("move them nearer the origin and scale them up"));
+  // One target keeps the mesh's own size: it must not be 1e9 times that far from the origin.
+  REQUIRE_THROWS_WITH(validate_layout_range(V, F, ConstraintMap{{4, {1e15, 1e15}}}),
+                      Contains("vertex 4") && Contains("mesh's size, 2"));
+  CHECK_NOTHROW(validate_layout_range(V, F, ConstraintMap{{4, {1e8, 1e8}}}));
+  CHECK_NOTHROW(validate_layout_range(V, F, ConstraintMap{}));
 }

@@ -18,10 +18,15 @@
 //                                    UV (0, 0)) for the caller to print.
 //   validate_constraints(F, n, C)    throws InputError for an index out of range, a vertex of no
 //                                    face, a target that is not finite or beyond 1e25, two
-//                                    vertices sharing a target, targets spanning less than 1e-25
-//                                    or less than 1e-9 of their distance from the origin, or a
-//                                    face whose three corners are constrained to a clockwise or
-//                                    collinear triangle.
+//                                    vertices sharing a target, or a face whose three corners are
+//                                    constrained to a clockwise or collinear triangle (to
+//                                    rounding, as has_zero_area).
+//   validate_layout_range(V, F, C)   what solve() adds (check does not: it verifies any layout
+//                                    exactly): throws InputError when the layout would be too
+//                                    small for double precision or a finite energy. Two or more
+//                                    targets must span >= 1e-25 and >= 1e-9 of their distance
+//                                    from the origin (largest |u| or |v|); a single target must
+//                                    lie within 1e9 times the mesh's size of the origin.
 #pragma once
 
 #include <injective_param/errors.hpp>
@@ -84,5 +89,6 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
 // (so a sliver rounded to a line counts too). validate_disk_mesh refuses such faces.
 bool has_zero_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
 void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const ConstraintMap& constraints);
+void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints);
 
 }  // namespace injective_param

@@ -171,10 +171,12 @@ ip::MeshData load_disk_mesh(const std::string& path) {
 }
 
 // Reads CONSTRAINTS for `mesh` and refuses what solve() would refuse, naming the file.
-ip::ConstraintMap load_constraints(const std::string& path, const ip::MeshData& mesh) {
+// for_solve: also what only solve() refuses (validate_layout_range); check verifies any layout.
+ip::ConstraintMap load_constraints(const std::string& path, const ip::MeshData& mesh, bool for_solve) {
   const ip::ConstraintMap constraints = ip::read_constraints(path, static_cast<int>(mesh.V.rows()));
   try {
     ip::validate_constraints(mesh.F, static_cast<int>(mesh.V.rows()), constraints);
+    if (for_solve) ip::validate_layout_range(mesh.V, mesh.F, constraints);
   } catch (const ip::InputError& e) {
     throw ip::InputError(path + ": " + e.what());
   }
@@ -287,7 +289,7 @@ int cmd_solve(int argc, char** argv) {
 
   const auto start = std::chrono::steady_clock::now();
   const ip::MeshData mesh = load_disk_mesh(mesh_path);
-  const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh);
+  const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh, true);
   // The limit counts from the command's start: reading a 288k-vertex mesh takes half a second.
   // (A budget already spent still leaves solve() a limit, which then returns its first layout.)
   if (options.time_limit_s > 0)
@@ -401,10 +403,11 @@ int cmd_check(int argc, char** argv) {
 
   const ip::MeshData mesh = load_disk_mesh(mesh_path);
   const int n = static_cast<int>(mesh.V.rows());
-  // The constraints solve would refuse are refused here too: e.g. the layout of a vertex of no
-  // face is not read (a result's UVs come from face corners), so a constraint on one could only
-  // be judged against a made-up (0, 0).
-  const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh);
+  // The constraints solve would refuse as meaningless are refused here too: e.g. the layout of a
+  // vertex of no face is not read (a result's UVs come from face corners), so a constraint on one
+  // could only be judged against a made-up (0, 0). Not the solver's precision limit
+  // (validate_layout_range): exact predicates verify any layout.
+  const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh, false);
   ip::ReadOptions read_uv;
   read_uv.read_uv = true;
   const ip::MeshData result = ip::read_mesh(result_path, read_uv);
