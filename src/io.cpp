@@ -254,12 +254,12 @@ struct MeshBuilder {
     coords.insert(coords.end(), xyz, xyz + 3);
   }
 
-  // Corners are 0-based and already checked. Fanned around the first corner, unless that fan has
-  // a triangle of zero area (a straight angle next to it, as where a quad's edge carries a
-  // midpoint), which the validation would refuse: then around the first corner whose fan has
-  // none and turns every triangle the polygon's way (its Newell normal), so that a non-convex
-  // polygon is not folded onto itself. Only once the corners' vertices are read (a PLY may list
-  // its faces first).
+  // Corners are 0-based and already checked. Fanned around the first corner (which folds a polygon
+  // not star-shaped from it, as always), unless that fan has a triangle of zero area (a straight
+  // angle next to it, as where a quad's edge carries a midpoint), which the validation would
+  // refuse: then around the first corner whose fan turns every triangle the polygon's way (its
+  // Newell normal), so that this choice at least folds nothing. Only once the corners' vertices
+  // are read (a PLY may list its faces first).
   void add_polygon(const std::vector<int>& corners) {
     const size_t n = corners.size();
     size_t apex = 0;
@@ -283,7 +283,8 @@ struct MeshBuilder {
     };
     if (!fan_has_zero_area(0)) return 0;
     Eigen::Vector3d normal = Eigen::Vector3d::Zero();
-    for (size_t k = 0; k < n; ++k) normal += point(k).cross(point(k + 1));
+    // Newell's sum taken from corner 0, so that it does not cancel far from the origin.
+    for (size_t k = 1; k + 1 < n; ++k) normal += (point(k) - point(0)).cross(point(k + 1) - point(0));
     if (!(normal.norm() > 0)) return 0;
     normal.normalize();
     auto fan_keeps_orientation = [&](size_t apex) {

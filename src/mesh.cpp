@@ -330,16 +330,12 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
       throw InputError(face_string(F, f) + ": all three corners are constrained, to a " +
                        (o == CGAL::COLLINEAR ? "degenerate (collinear)" : "clockwise") +
                        " triangle; no flip-free layout can meet these constraints");
-    // Counter-clockwise but flat to rounding: its distortion energy would overflow.
-    auto lifted = [&](int c) { return Eigen::Vector3d(p[c].x(), p[c].y(), 0); };
-    if (has_zero_area(lifted(0), lifted(1), lifted(2)))
-      throw InputError(face_string(F, f) +
-                       ": all three corners are constrained, to a triangle of zero area to rounding (height at "
-                       "most 1e-14 of its longest edge); its distortion would be unbounded");
   }
 }
 
-void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
+namespace {
+
+void validate_target_span(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
   if (constraints.empty()) return;
   Eigen::Vector2d low = constraints.begin()->second, high = low;
   for (const auto& [v, target] : constraints) low = low.cwiseMin(target), high = high.cwiseMax(target);
@@ -355,7 +351,7 @@ void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, c
     if (too_close)
       s << " at " << distance << " from the origin (largest |u| or |v|): too close together for the layout "
         << "between them in double precision (the span must be at least 1e-9 of that distance; move them nearer "
-        << "the origin" << (too_small ? " and scale them up" : "") << ")";
+        << "the origin" << (too_small ? "; and at least 1e-25: scale them up" : "") << ")";
     else
       s << ": below the supported range (>= 1e-25; scale them up)";
   } else {
@@ -371,6 +367,26 @@ void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, c
          "origin or scale the mesh up)";
   }
   throw InputError(s.str());
+}
+
+}  // namespace
+
+void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
+  validate_target_span(V, F, constraints);
+  // A face constrained counter-clockwise but flat to rounding: its distortion would overflow.
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    std::array<Eigen::Vector3d, 3> p;
+    bool all = true;
+    for (int c = 0; c < 3 && all; ++c) {
+      const auto it = constraints.find(F(f, c));
+      if (it == constraints.end()) all = false;
+      else p[c] = Eigen::Vector3d(it->second.x(), it->second.y(), 0);
+    }
+    if (all && has_zero_area(p[0], p[1], p[2]))
+      throw InputError(face_string(F, f) +
+                       ": all three corners are constrained, to a triangle of zero area to rounding (height at "
+                       "most 1e-14 of its longest edge); its distortion would overflow");
+  }
 }
 
 }  // namespace injective_param

@@ -291,15 +291,20 @@ TEST_CASE("A polygon with a straight angle is fanned around a corner whose fan h
   // (clockwise); the reflex corner 5's does neither.
   const MeshData ell = read_mesh(dir.file("ell.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\n"
                                                      "f 1 2 3 4 5 6 7\n"));
-  REQUIRE(ell.F.rows() == 5);
-  double area = 0;
-  for (Eigen::Index f = 0; f < ell.F.rows(); ++f) {
+  Eigen::MatrixXi around_5(5, 3);
+  around_5 << 4, 5, 6, 4, 6, 0, 4, 0, 1, 4, 1, 2, 4, 2, 3;
+  CHECK(ell.F == around_5);
+  for (Eigen::Index f = 0; f < ell.F.rows(); ++f) {  // every triangle counter-clockwise, as the L
     const Eigen::Vector3d a = ell.V.row(ell.F(f, 0)), b = ell.V.row(ell.F(f, 1)), c = ell.V.row(ell.F(f, 2));
-    const double z = (b - a).cross(c - a).z() / 2;
-    CHECK(z > 0);  // every triangle counter-clockwise, as the L
-    area += z;
+    CHECK((b - a).cross(c - a).z() > 0);
   }
-  CHECK(area == Approx(3.0));  // and together they cover the L once
+  // The same L far from the origin gets the same triangles (a polygon normal summed from the
+  // origin cancels there: no corner passed, and the flat fan of corner 1 was kept).
+  const MeshData far = read_mesh(dir.file("far.obj", "v 1000000000 1500000000.25 0\nv 1000000001 1500000000.25 0\n"
+                                                     "v 1000000002 1500000000.25 0\nv 1000000002 1500000001.25 0\n"
+                                                     "v 1000000001 1500000001.25 0\nv 1000000001 1500000002.25 0\n"
+                                                     "v 1000000000 1500000002.25 0\nf 1 2 3 4 5 6 7\n"));
+  CHECK(far.F == around_5);
 }
 
 TEST_CASE("OFF polygons are fan-triangulated too; counts may share the OFF line", "[io]") {

@@ -179,10 +179,6 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, cw), Contains("face 0") && Contains("clockwise"));
   ConstraintMap flat{{0, {0, 0}}, {1, {1, 1}}, {4, {2, 2}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, flat), Contains("face 0") && Contains("collinear"));
-  ConstraintMap thin{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-300}}};  // CCW, but flat to rounding
-  REQUIRE_THROWS_WITH(validate_constraints(F, 9, thin), Contains("face 0") && Contains("zero area to rounding"));
-  ConstraintMap sliver{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-12}}};  // thin, but 100 times the bound
-  CHECK_NOTHROW(validate_constraints(F, 9, sliver));
   ConstraintMap same{{2, {0.25, 0.5}}, {7, {0.25, 0.5}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, same), Contains("vertices 2 and 7"));
   ConstraintMap range{{9, {0, 0}}};
@@ -215,10 +211,16 @@ TEST_CASE("validate_layout_range refuses layouts below double precision or a fin
   CHECK_NOTHROW(validate_layout_range(V, F, small));
   ConstraintMap far_and_small{{0, {1e10, 0}}, {8, {1e10, 1e-26}}};
   REQUIRE_THROWS_WITH(validate_layout_range(V, F, far_and_small),
-                      Contains("move them nearer the origin and scale them up"));
+                      Contains("move them nearer the origin; and at least 1e-25: scale them up"));
   // One target keeps the mesh's own size: it must not be 1e9 times that far from the origin.
   REQUIRE_THROWS_WITH(validate_layout_range(V, F, ConstraintMap{{4, {1e15, 1e15}}}),
                       Contains("vertex 4") && Contains("mesh's size, 2"));
   CHECK_NOTHROW(validate_layout_range(V, F, ConstraintMap{{4, {1e8, 1e8}}}));
   CHECK_NOTHROW(validate_layout_range(V, F, ConstraintMap{}));
+  // A face constrained counter-clockwise but flat to rounding: its energy would overflow.
+  ConstraintMap thin{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-300}}};
+  REQUIRE_THROWS_WITH(validate_layout_range(V, F, thin), Contains("face 0") && Contains("zero area to rounding"));
+  CHECK_NOTHROW(validate_constraints(F, 9, thin));
+  ConstraintMap sliver{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-12}}};  // thin, but 100 times the bound
+  CHECK_NOTHROW(validate_layout_range(V, F, sliver));
 }

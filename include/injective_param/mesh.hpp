@@ -19,14 +19,15 @@
 //   validate_constraints(F, n, C)    throws InputError for an index out of range, a vertex of no
 //                                    face, a target that is not finite or beyond 1e25, two
 //                                    vertices sharing a target, or a face whose three corners are
-//                                    constrained to a clockwise or collinear triangle (to
-//                                    rounding, as has_zero_area).
+//                                    constrained to a clockwise or collinear triangle.
 //   validate_layout_range(V, F, C)   what solve() adds (check does not: it verifies any layout
 //                                    exactly): throws InputError when the layout would be too
 //                                    small for double precision or a finite energy. Two or more
 //                                    targets must span >= 1e-25 and >= 1e-9 of their distance
 //                                    from the origin (largest |u| or |v|); a single target must
-//                                    lie within 1e9 times the mesh's size of the origin.
+//                                    lie within 1e9 times the mesh's size of the origin; no face
+//                                    may be constrained to a triangle flat to rounding
+//                                    (has_zero_area).
 #pragma once
 
 #include <injective_param/errors.hpp>
