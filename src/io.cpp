@@ -288,14 +288,10 @@ struct MeshBuilder {
     if (!(normal.norm() > 0)) return 0;
     normal.normalize();
     auto fan_keeps_orientation = [&](size_t apex) {
-      for (size_t k = 1; k + 1 < n; ++k) {
-        const Eigen::Vector3d a = point(apex), b = point(apex + k), c = point(apex + k + 1);
-        const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-        if (!((b - a).cross(c - a).dot(normal) > 1e-14 * longest2)) return false;
-      }
+      for (size_t k = 1; k + 1 < n; ++k)
+        if (!turns_along(point(apex), point(apex + k), point(apex + k + 1), normal)) return false;
       return true;
     };
-    // Turning the normal's way by more than rounding implies a nonzero area.
     for (size_t apex = 1; apex < n; ++apex)
       if (fan_keeps_orientation(apex)) return apex;
     return 0;

@@ -21,6 +21,31 @@ namespace {
 constexpr double kLargestCoordinate = 1e25;
 constexpr double kSmallestExtent = 1e-25;
 constexpr double kSmallestLayoutSpan = 1e-9;  // relative to the targets' distance from the origin
+constexpr double kFlatToRounding = 1e-14;     // twice a triangle's area over its longest edge squared
+
+// The largest side of the bounding box of the faces' vertices (a vertex of no face says nothing
+// about the mesh's size).
+double face_vertex_extent(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
+  Eigen::RowVector3d lo = Eigen::RowVector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) lo = lo.cwiseMin(V.row(F(f, c))), hi = hi.cwiseMax(V.row(F(f, c)));
+  return (hi - lo).maxCoeff();
+}
+
+// The targets of face f's corners when all three are constrained.
+bool constrained_triangle(const Eigen::MatrixXi& F, Eigen::Index f, const ConstraintMap& constraints,
+                          std::array<Eigen::Vector2d, 3>& targets) {
+  for (int c = 0; c < 3; ++c) {
+    const auto it = constraints.find(F(f, c));
+    if (it == constraints.end()) return false;
+    targets[c] = it->second;
+  }
+  return true;
+}
+
+double longest_edge_squared(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  return std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+}
 
 struct UnionFind {
   std::vector<int> parent;
@@ -234,8 +259,12 @@ std::string Topology::why_not_disk() const {
 }
 
 bool has_zero_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const double longest2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
-  return !((b - a).cross(c - a).norm() > 1e-14 * longest2);
+  return !((b - a).cross(c - a).norm() > kFlatToRounding * longest_edge_squared(a, b, c));
+}
+
+bool turns_along(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                 const Eigen::Vector3d& unit_normal) {
+  return (b - a).cross(c - a).dot(unit_normal) > kFlatToRounding * longest_edge_squared(a, b, c);
 }
 
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
@@ -251,11 +280,7 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
   const Topology t = analyze_topology(F, static_cast<int>(V.rows()));
   if (!t.is_disk()) throw InputError(t.why_not_disk());
 
-  // The extent of the faces' vertices (a vertex of no face says nothing about the mesh's size).
-  Eigen::RowVector3d lo = Eigen::RowVector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int c = 0; c < 3; ++c) lo = lo.cwiseMin(V.row(F(f, c))), hi = hi.cwiseMax(V.row(F(f, c)));
-  const double extent = (hi - lo).maxCoeff();
+  const double extent = face_vertex_extent(V, F);
   if (!(extent >= kSmallestExtent)) {
     std::ostringstream s;
     s << "the mesh's extent " << extent << " is below the supported range (>= 1e-25): scale it up";
@@ -316,16 +341,11 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
         << "): no injective layout can meet both";
       throw InputError(s.str());
     }
+  std::array<Eigen::Vector2d, 3> t;
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    std::array<Point, 3> p;
-    bool all = true;
-    for (int c = 0; c < 3 && all; ++c) {
-      const auto it = constraints.find(F(f, c));
-      if (it == constraints.end()) all = false;
-      else p[c] = Point(it->second.x(), it->second.y());
-    }
-    if (!all) continue;
-    const CGAL::Orientation o = CGAL::orientation(p[0], p[1], p[2]);
+    if (!constrained_triangle(F, f, constraints, t)) continue;
+    const CGAL::Orientation o =
+        CGAL::orientation(Point(t[0].x(), t[0].y()), Point(t[1].x(), t[1].y()), Point(t[2].x(), t[2].y()));
     if (o != CGAL::LEFT_TURN)
       throw InputError(face_string(F, f) + ": all three corners are constrained, to a " +
                        (o == CGAL::COLLINEAR ? "degenerate (collinear)" : "clockwise") +
@@ -356,10 +376,7 @@ void validate_target_span(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, co
       s << ": below the supported range (>= 1e-25; scale them up)";
   } else {
     // One target only translates P0, which keeps about the mesh's own size.
-    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
-    for (Eigen::Index f = 0; f < F.rows(); ++f)
-      for (int c = 0; c < 3; ++c) lo = lo.cwiseMin(V.row(F(f, c)).transpose()), hi = hi.cwiseMax(V.row(F(f, c)).transpose());
-    const double size = (hi - lo).maxCoeff();
+    const double size = face_vertex_extent(V, F);
     if (size >= kSmallestLayoutSpan * distance) return;
     s << "the target of vertex " << constraints.begin()->first << " is " << distance
       << " from the origin (largest |u| or |v|), but the layout around it is only about the mesh's size, " << size
@@ -374,15 +391,10 @@ void validate_target_span(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, co
 void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
   validate_target_span(V, F, constraints);
   // A face constrained counter-clockwise but flat to rounding: its distortion would overflow.
+  std::array<Eigen::Vector2d, 3> t;
+  auto lifted = [&](int c) { return Eigen::Vector3d(t[c].x(), t[c].y(), 0); };
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    std::array<Eigen::Vector3d, 3> p;
-    bool all = true;
-    for (int c = 0; c < 3 && all; ++c) {
-      const auto it = constraints.find(F(f, c));
-      if (it == constraints.end()) all = false;
-      else p[c] = Eigen::Vector3d(it->second.x(), it->second.y(), 0);
-    }
-    if (all && has_zero_area(p[0], p[1], p[2]))
+    if (constrained_triangle(F, f, constraints, t) && has_zero_area(lifted(0), lifted(1), lifted(2)))
       throw InputError(face_string(F, f) +
                        ": all three corners are constrained, to a triangle of zero area to rounding (height at "
                        "most 1e-14 of its longest edge); its distortion would overflow");

@@ -89,6 +89,10 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
 // A 3D triangle of zero area to rounding: twice its area at most 1e-14 of its longest edge squared
 // (so a sliver rounded to a line counts too). validate_disk_mesh refuses such faces.
 bool has_zero_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c);
+// The same measure signed along a unit normal: abc turns that way by more than rounding (so it
+// has no zero area either). The OBJ/OFF/PLY reader fans polygons with it.
+bool turns_along(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                 const Eigen::Vector3d& unit_normal);
 void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const ConstraintMap& constraints);
 void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints);
 
