@@ -57,11 +57,15 @@ struct Common {
 // cores, scaling L4 (72k vertices) took 69 s, 17 of them in the kernel (2 million context
 // switches); with OMP_THREAD_LIMIT=1, 50 s; with 2 threads, 48 s: the threads buy nothing worth a
 // thread count that depends on the machine. The bits were the same all three ways.
-// libgomp (Debian's CHOLMOD links it) gives a team at most nthreads-var threads when dyn-var is
-// true, whatever num_threads asks; both are per-thread settings, saved and restored here, so
-// neither the caller's other OpenMP regions nor other threads see a change. (LLVM's libomp caps
-// dynamic teams by the load instead, so there the guard only lowers the count.) With an OpenMP
-// build of OpenBLAS, the factorization's BLAS calls run on one thread too; the solve's do not.
+// max-active-levels-var = 0 makes every parallel region inactive, a team of the calling thread
+// alone, decided before the runtime looks at anything else. It is a per-task setting (OpenMP
+// 5.0; libgomp since GCC 11, LLVM's libomp), saved and restored here, so neither the caller's
+// other OpenMP regions nor other threads see a change. The earlier guard, dyn-var true and
+// nthreads-var 1, made libgomp consult the load average at every region: 4.8 µs a region against
+// 1.4 for an inactive one, and scaling L4 took 46.7 s against 42.8 (L3 8.74 s against 8.44), with
+// the same bits. What is left is libgomp's team barrier, a futex syscall per region (about 12k
+// regions per factorization at 18k vertices). With an OpenMP build of OpenBLAS,
+// the factorization's BLAS calls run on one thread too; the solve's do not.
 // The runtime is the one CHOLMOD itself is linked with, found through CHOLMOD's own library
 // handle and dlsym rather than linked here: the library then depends on no particular OpenMP
 // runtime, and the guard does nothing when CHOLMOD has none.
@@ -73,26 +77,20 @@ class OneOpenMPThread {
     const Runtime& omp = runtime();
     if (!active || !omp.available()) return;
     omp_ = &omp;
-    saved_dynamic_ = omp.get_dynamic();
-    saved_threads_ = omp.get_max_threads();
-    omp.set_dynamic(1);
-    omp.set_num_threads(1);
+    saved_levels_ = omp.get_max_active_levels();
+    omp.set_max_active_levels(0);
   }
   ~OneOpenMPThread() {
-    if (!omp_) return;
-    omp_->set_num_threads(saved_threads_);
-    omp_->set_dynamic(saved_dynamic_);
+    if (omp_) omp_->set_max_active_levels(saved_levels_);
   }
   OneOpenMPThread(const OneOpenMPThread&) = delete;
   OneOpenMPThread& operator=(const OneOpenMPThread&) = delete;
 
  private:
   struct Runtime {
-    int (*get_dynamic)() = nullptr;
-    int (*get_max_threads)() = nullptr;
-    void (*set_dynamic)(int) = nullptr;
-    void (*set_num_threads)(int) = nullptr;
-    bool available() const { return get_dynamic && get_max_threads && set_dynamic && set_num_threads; }
+    int (*get_max_active_levels)() = nullptr;
+    void (*set_max_active_levels)(int) = nullptr;
+    bool available() const { return get_max_active_levels && set_max_active_levels; }
   };
   static const Runtime& runtime() {
     static const Runtime found = [] {
@@ -103,17 +101,14 @@ class OneOpenMPThread {
       if (dladdr(reinterpret_cast<void*>(&cholmod_factorize_p), &info) && info.dli_fname)
         if (void* cholmod = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD)) scope = cholmod;  // kept open
       Runtime r;
-      r.get_dynamic = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_dynamic"));
-      r.get_max_threads = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_max_threads"));
-      r.set_dynamic = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_dynamic"));
-      r.set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_num_threads"));
+      r.get_max_active_levels = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_max_active_levels"));
+      r.set_max_active_levels = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_max_active_levels"));
       return r;
     }();
     return found;
   }
-  const Runtime* omp_ = nullptr;  // set while the caller's settings are held
-  int saved_dynamic_ = 0;
-  int saved_threads_ = 1;
+  const Runtime* omp_ = nullptr;  // set while the caller's setting is held
+  int saved_levels_ = 1;
 };
 
 // The lower triangle of a compressed symmetric matrix, as CHOLMOD sees it (no copy).

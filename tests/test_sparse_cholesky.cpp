@@ -201,8 +201,8 @@ TEST_CASE("SparseCholesky goes supernodal above its flop bound: same solution, s
 }
 
 // CHOLMOD 3's supernodal factorization asks OpenMP for a compile-time 4 threads, far too many on
-// a 2-core machine (see src/sparse_cholesky.cpp); factorize() holds the calling thread to one and
-// then gives back the caller's own OpenMP settings. An OpenMP runtime keeps the threads of its
+// a 2-core machine (see src/sparse_cholesky.cpp); factorize() makes the calling thread's parallel
+// regions inactive and then gives back the caller's own OpenMP settings. An OpenMP runtime keeps the threads of its
 // first team alive, so "one thread" shows as the process having started no other.
 TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and restores the caller's settings",
           "[sparse_cholesky]") {
@@ -210,7 +210,9 @@ TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and
   const auto get_max_threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_threads"));
   const auto set_dynamic = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_dynamic"));
   const auto set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_num_threads"));
-  if (!get_dynamic || !get_max_threads || !set_dynamic || !set_num_threads) {
+  const auto get_levels = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "omp_get_max_active_levels"));
+  const auto set_levels = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "omp_set_max_active_levels"));
+  if (!get_dynamic || !get_max_threads || !set_dynamic || !set_num_threads || !get_levels || !set_levels) {
     WARN("no OpenMP runtime loaded (CHOLMOD built without OpenMP): nothing to check");
     return;
   }
@@ -220,9 +222,10 @@ TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and
     return count;
   };
   const std::size_t before = threads();  // more than 1 with a threaded OpenBLAS's pool
-  const int dynamic = get_dynamic(), max_threads = get_max_threads();
+  const int dynamic = get_dynamic(), max_threads = get_max_threads(), levels = get_levels();
   set_dynamic(0);
   set_num_threads(3);
+  set_levels(2);
   // CHOLMOD's loops go parallel from a few hundred unknowns: 3600 here.
   const Eigen::SparseMatrix<double> A = grid_laplacian(60, 1e-2, true);
   SparseCholesky cholesky(0.0);
@@ -231,8 +234,10 @@ TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and
   const std::size_t after = threads();  // before the solve: an OpenMP OpenBLAS's solve may start some
   CHECK(get_dynamic() == 0);
   CHECK(get_max_threads() == 3);
+  CHECK(get_levels() == 2);
   set_dynamic(dynamic);
   set_num_threads(max_threads);
+  set_levels(levels);
   if (before > 1) {
     WARN(before << " threads before the factorization (a threaded BLAS?): the thread count proves nothing");
   } else {
