@@ -379,21 +379,90 @@ inline Energy energy(const Problem& p, const Eigen::MatrixX2d& W) {
   return e;
 }
 
+// Scratch space of assemble(), kept by the caller so that its arrays are not allocated (and
+// page-faulted in) again every iteration.
+struct AssemblyScratch {
+  std::vector<int> start, later;        // per free vertex: the free vertices after it in a face
+  std::vector<int> cursor, distinct;    // where the next one goes; how many differ, once sorted
+  std::vector<char> in_face;            // free vertex is a corner of some face
+};
+
 // Gradient and (PSD) Hessian of the total energy over the unknowns; lower triangle only.
-// `triplets` is scratch space, kept by the caller so that its ~20 entries per face are not
-// allocated (and page-faulted in) again every iteration.
+// H is built in place: its pattern first (unknowns 2d, 2d+1 of free vertex d couple with those of
+// the free vertices sharing a face with d), then each face's 6×6 block added into its slots in
+// face order, the pull's diagonal last. Every entry thus sums its terms in the order
+// setFromTriplets would sum a list of them (at most one per face), so H has the same bits, without
+// that list (21 entries per face) and its sort; assembly took a third of the time.
 inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod method,
-                     Eigen::SparseMatrix<double>& H, Eigen::VectorXd& gradient,
-                     std::vector<Eigen::Triplet<double>>& triplets) {
+                     Eigen::SparseMatrix<double>& H, Eigen::VectorXd& gradient, AssemblyScratch& scratch) {
   const Eigen::MatrixXi& F = *p.F;
-  triplets.clear();
-  triplets.reserve(static_cast<size_t>(F.rows()) * 21);
-  gradient = Eigen::VectorXd::Zero(2 * p.num_free);
+  const int m = p.num_free;
+  auto corner_dof = [&](Eigen::Index f, int k) { return p.dof[F(f, k)]; };  // -1: eliminated
+
+  // The pattern, column by column: free vertex d's later neighbours, sorted and without repeats.
+  std::vector<int>& start = scratch.start;
+  std::vector<int>& later = scratch.later;
+  std::vector<int>& cursor = scratch.cursor;
+  std::vector<int>& distinct = scratch.distinct;
+  std::vector<char>& in_face = scratch.in_face;
+  start.assign(m + 1, 0);
+  in_face.assign(m, 0);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = corner_dof(f, k);
+      if (a < 0) continue;
+      in_face[a] = 1;
+      for (int l = 0; l < k; ++l) {
+        const int b = corner_dof(f, l);
+        if (b >= 0) ++start[std::min(a, b) + 1];
+      }
+    }
+  for (int d = 0; d < m; ++d) start[d + 1] += start[d];
+  later.resize(start[m]);
+  cursor.assign(start.begin(), start.end() - 1);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = corner_dof(f, k);
+      if (a < 0) continue;
+      for (int l = 0; l < k; ++l) {
+        const int b = corner_dof(f, l);
+        if (b >= 0) later[cursor[std::min(a, b)]++] = std::max(a, b);
+      }
+    }
+  distinct.resize(m);
+  Eigen::Index nnz = 0;
+  for (int d = 0; d < m; ++d) {
+    const auto first = later.begin() + start[d], last = later.begin() + start[d + 1];
+    std::sort(first, last);
+    distinct[d] = static_cast<int>(std::unique(first, last) - first);
+    if (in_face[d]) nnz += 3 + 4 * static_cast<Eigen::Index>(distinct[d]);
+  }
+  H.resize(2 * m, 2 * m);
+  H.resizeNonZeros(nnz);
+  int* outer = H.outerIndexPtr();
+  int* inner = H.innerIndexPtr();
+  Eigen::Index q = 0;
+  for (int d = 0; d < m; ++d)
+    for (int r = 0; r < 2; ++r) {  // column 2d + r: rows 2d + r (and 2d + 1 for x), then the later neighbours'
+      outer[2 * d + r] = static_cast<int>(q);
+      if (!in_face[d]) continue;
+      for (int row = 2 * d + r; row < 2 * d + 2; ++row) inner[q++] = row;
+      for (int j = start[d]; j < start[d] + distinct[d]; ++j) inner[q++] = 2 * later[j], inner[q++] = 2 * later[j] + 1;
+    }
+  outer[2 * m] = static_cast<int>(q);
+  double* value = H.valuePtr();
+  std::fill(value, value + nnz, 0.0);
+  auto entry = [&](int row, int col) -> double& {
+    const int* found = std::lower_bound(inner + outer[col], inner + outer[col + 1], row);
+    return value[found - inner];
+  };
+
+  gradient = Eigen::VectorXd::Zero(2 * m);
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     std::array<int, 6> index;
     bool any = false;
     for (int k = 0; k < 3; ++k) {
-      const int d = p.dof[F(f, k)];
+      const int d = corner_dof(f, k);
       index[2 * k] = d < 0 ? -1 : 2 * d;
       index[2 * k + 1] = d < 0 ? -1 : 2 * d + 1;
       any = any || d >= 0;
@@ -410,20 +479,18 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
       if (index[a] < 0) continue;
       gradient(index[a]) += local_g(a);
       for (int b = 0; b < 6; ++b)
-        if (index[b] >= 0 && index[b] <= index[a]) triplets.emplace_back(index[a], index[b], local_H(a, b));
+        if (index[b] >= 0 && index[b] <= index[a]) entry(index[a], index[b]) += local_H(a, b);
     }
   }
   if (p.pull)
     for (const auto& [v, target] : *p.pull) {
       const int d = p.dof[v];
-      if (d < 0) continue;
+      if (d < 0) continue;  // a free vertex is a corner of some face: its diagonal is in the pattern
       for (int r = 0; r < 2; ++r) {
         gradient(2 * d + r) += 2 * p.pull_weight * (W(v, r) - target(r));
-        triplets.emplace_back(2 * d + r, 2 * d + r, 2 * p.pull_weight);
+        entry(2 * d + r, 2 * d + r) += 2 * p.pull_weight;
       }
     }
-  H.resize(2 * p.num_free, 2 * p.num_free);
-  H.setFromTriplets(triplets.begin(), triplets.end());
 }
 
 // A nested-dissection order of P's movable vertices (those below num_mesh_vertices that are
@@ -652,7 +719,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   int closest_iteration = 0;
 
   Eigen::SparseMatrix<double> H;
-  std::vector<Eigen::Triplet<double>> triplets;
+  sd_detail::AssemblyScratch scratch;
   Eigen::VectorXd gradient, direction;
   sd_detail::DirectionSolver solver;
   solver.pcg_iterations = options.pcg_iterations;
@@ -702,7 +769,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     auto t1 = Clock::now();
 
     const sd_detail::Energy current = sd_detail::energy(problem, W);
-    sd_detail::assemble(problem, W, method, H, gradient, triplets);
+    sd_detail::assemble(problem, W, method, H, gradient, scratch);
     auto t2 = Clock::now();
     const int factorizations_before = solver.factorizations;
     const bool descent = problem.num_free > 0 && solver.solve(problem, n, H, gradient, direction);
