@@ -392,7 +392,8 @@ struct AssemblyScratch {
 // the free vertices sharing a face with d), then each face's 6×6 block added into its slots in
 // face order, the pull's diagonal last. Every entry thus sums its terms in the order
 // setFromTriplets would sum a list of them (at most one per face), so H has the same bits, without
-// that list (21 entries per face) and its sort; assembly took a third of the time.
+// that list (21 entries per face) and its sort: scaling L3 (18k vertices) 7.17 s against 8.04 end
+// to end, the same layout.
 inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod method,
                      Eigen::SparseMatrix<double>& H, Eigen::VectorXd& gradient, AssemblyScratch& scratch) {
   const Eigen::MatrixXi& F = *p.F;
