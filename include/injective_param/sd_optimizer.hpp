@@ -392,8 +392,8 @@ struct AssemblyScratch {
 // the free vertices sharing a face with d), then each face's 6×6 block added into its slots in
 // face order, the pull's diagonal last. Every entry thus sums its terms in the order
 // setFromTriplets would sum a list of them (at most one per face), so H has the same bits, without
-// that list (21 entries per face) and its sort: scaling L3 (18k vertices) 7.17 s against 8.04 end
-// to end, the same layout.
+// that list (21 entries per face) and its sort: scaling L3 (18k vertices) took 6.64 s against 6.90,
+// with peak RSS 84 MB against 125, and gave the same layout.
 inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod method,
                      Eigen::SparseMatrix<double>& H, Eigen::VectorXd& gradient, AssemblyScratch& scratch) {
   const Eigen::MatrixXi& F = *p.F;
@@ -453,9 +453,11 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
   outer[2 * m] = static_cast<int>(q);
   double* value = H.valuePtr();
   std::fill(value, value + nnz, 0.0);
-  auto entry = [&](int row, int col) -> double& {
-    const int* found = std::lower_bound(inner + outer[col], inner + outer[col + 1], row);
-    return value[found - inner];
+  // Where free vertex w sits among free vertex u's later neighbours (w > u): the entries coupling
+  // them are then found by arithmetic on H's column layout above, one search per face edge.
+  auto position = [&](int u, int w) {
+    return static_cast<int>(std::lower_bound(later.begin() + start[u], later.begin() + start[u] + distinct[u], w) -
+                            (later.begin() + start[u]));
   };
 
   gradient = Eigen::VectorXd::Zero(2 * m);
@@ -469,6 +471,12 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
       any = any || d >= 0;
     }
     if (!any) continue;
+    std::array<std::array<int, 3>, 3> later_position{};  // of the later corner, for a pair of free corners
+    for (int k = 0; k < 3; ++k)
+      for (int l = 0; l < k; ++l) {
+        const int a = corner_dof(f, k), b = corner_dof(f, l);
+        if (a >= 0 && b >= 0) later_position[k][l] = later_position[l][k] = position(std::min(a, b), std::max(a, b));
+      }
     const Eigen::Matrix<double, 4, 6> A = jacobian_operator(p.rest->inverse_edges[f]);
     const Eigen::Matrix2d J = face_jacobian(*p.rest, F, W, f);
     const Eigen::Matrix4d K = method == SdMethod::Slim ? slim_proxy_hessian(J)
@@ -479,8 +487,14 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
     for (int a = 0; a < 6; ++a) {
       if (index[a] < 0) continue;
       gradient(index[a]) += local_g(a);
-      for (int b = 0; b < 6; ++b)
-        if (index[b] >= 0 && index[b] <= index[a]) entry(index[a], index[b]) += local_H(a, b);
+      for (int b = 0; b < 6; ++b) {
+        const int row = index[a], col = index[b];
+        if (col < 0 || col > row) continue;
+        // Column col = 2u + r holds rows 2u + r (.. 2u + 1), then 2w, 2w + 1 per later neighbour w.
+        const int slot = a / 2 == b / 2 ? outer[col] + (row - col)
+                                         : outer[col] + 2 - col % 2 + 2 * later_position[a / 2][b / 2] + row % 2;
+        value[slot] += local_H(a, b);
+      }
     }
   }
   if (p.pull)
@@ -489,7 +503,7 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
       if (d < 0) continue;  // a free vertex is a corner of some face: its diagonal is in the pattern
       for (int r = 0; r < 2; ++r) {
         gradient(2 * d + r) += 2 * p.pull_weight * (W(v, r) - target(r));
-        entry(2 * d + r, 2 * d + r) += 2 * p.pull_weight;
+        value[outer[2 * d + r]] += 2 * p.pull_weight;  // the diagonal comes first in its column
       }
     }
 }
