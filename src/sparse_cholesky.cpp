@@ -130,6 +130,7 @@ struct SparseCholesky::Impl {
   bool factored = false;          // the last factorize() succeeded
   Eigen::Index size = 0;
   int analyses = 0;
+  bool supernodal_last = false;   // the mode the last analysis chose
   double flops = 0;               // of the last analysed factorization
 
   ~Impl() { release(); }
@@ -198,15 +199,23 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
       d.common.throw_on_error("analysis");
       if (!d.factor) throw std::runtime_error("CHOLMOD analysis returned no factor");
     };
+    // The flops that decide the mode are known only after an analysis, so analyse in the mode
+    // the last analysis chose (a SCAF run's patterns change a little at a time: nearly always
+    // the right one) and again only when the flops say otherwise.
     std::vector<int> perm = ordering ? *ordering : std::vector<int>{};  // CHOLMOD is not const-correct
-    analyze(ordering ? &perm : nullptr, CHOLMOD_SIMPLICIAL);
-    if (c.fl > d.supernodal_above) {
+    analyze(ordering ? &perm : nullptr, d.supernodal_last ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL);
+    const bool supernodal = c.fl > d.supernodal_above;
+    if (supernodal && !d.factor->is_super) {
       // The same elimination order again (the simplicial analysis's final, postordered one),
       // analysed for the supernodal factorization: no new ordering is computed.
       const auto* final_order = static_cast<const int*>(d.factor->Perm);
       perm.assign(final_order, final_order + d.factor->n);
       analyze(&perm, CHOLMOD_SUPERNODAL);
+    } else if (!supernodal && d.factor->is_super) {
+      perm = ordering ? *ordering : std::vector<int>{};
+      analyze(ordering ? &perm : nullptr, CHOLMOD_SIMPLICIAL);
     }
+    d.supernodal_last = supernodal;
     d.flops = c.fl;
     d.outer.assign(A->outerIndexPtr(), A->outerIndexPtr() + A->cols() + 1);
     d.inner.assign(A->innerIndexPtr(), A->innerIndexPtr() + A->nonZeros());

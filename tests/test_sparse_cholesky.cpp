@@ -10,6 +10,8 @@
 #include <dlfcn.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <initializer_list>
 #include <limits>
@@ -198,6 +200,52 @@ TEST_CASE("SparseCholesky goes supernodal above its flop bound: same solution, s
     SparseCholesky cholesky(0.0);
     CHECK_FALSE(cholesky.factorize(nan));
   }
+}
+
+// A SCAF run's patterns change a little at a time; each new one is analysed in the mode the last
+// one chose, and again in the other only when its flops say so. The bits must not depend on that
+// history: a factor analysed straight in supernodal mode solves exactly as one analysed first in
+// simplicial mode (a fresh object).
+TEST_CASE("SparseCholesky analyses a new pattern in the last mode first, with the same bits, and switches modes",
+          "[sparse_cholesky]") {
+  const Eigen::SparseMatrix<double> big = grid_laplacian(40, 1e-2, true);
+  const Eigen::SparseMatrix<double> small = grid_laplacian(10, 1e-2, true);
+  Eigen::SparseMatrix<double> coupled = big;  // a long-range coupling, like the scaffold's
+  coupled.coeffRef(1599, 0) = -0.01;
+  coupled.coeffRef(0, 0) += 0.01;
+  coupled.coeffRef(1599, 1599) += 0.01;
+  coupled.makeCompressed();
+  SparseCholesky probe;
+  REQUIRE(probe.factorize(small));
+  const double small_flops = probe.flops();
+  REQUIRE(probe.factorize(big));
+  const double bound = std::sqrt(small_flops * probe.flops());  // small below it, big above
+  REQUIRE(small_flops < bound);
+
+  SparseCholesky cholesky(bound);
+  auto solves = [&](const Eigen::SparseMatrix<double>& lower) {
+    const Eigen::SparseMatrix<double> full = lower.selfadjointView<Eigen::Lower>();
+    const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(lower.rows(), -1.0, 2.0);
+    return (full * cholesky.solve(b) - b).norm() <= 1e-10 * b.norm();
+  };
+  REQUIRE(cholesky.factorize(big));
+  CHECK(cholesky.supernodal());
+  CHECK(solves(big));
+  REQUIRE(cholesky.factorize(coupled));  // analysed straight in supernodal mode
+  CHECK(cholesky.supernodal());
+  CHECK(solves(coupled));
+  SparseCholesky fresh(bound);
+  REQUIRE(fresh.factorize(coupled));
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(coupled.rows(), -1.0, 2.0);
+  const Eigen::VectorXd x = cholesky.solve(b), y = fresh.solve(b);
+  CHECK(std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0);
+  REQUIRE(cholesky.factorize(small));  // below the bound: back to simplicial
+  CHECK_FALSE(cholesky.supernodal());
+  CHECK(solves(small));
+  REQUIRE(cholesky.factorize(big));
+  CHECK(cholesky.supernodal());
+  CHECK(solves(big));
+  CHECK(cholesky.analyses() == 4);
 }
 
 // CHOLMOD 3's supernodal factorization asks OpenMP for a compile-time 4 threads, far too many on
