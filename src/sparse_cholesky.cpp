@@ -58,9 +58,10 @@ struct Common {
 // switches); with OMP_THREAD_LIMIT=1, 50 s; with 2 threads, 48 s: the threads buy nothing worth a
 // thread count that depends on the machine. The bits were the same all three ways.
 // max-active-levels-var = 0 makes every parallel region inactive, a team of the calling thread
-// alone, decided before the runtime looks at anything else. It is a per-task setting (OpenMP
-// 5.0; libgomp since GCC 11, LLVM's libomp), saved and restored here, so neither the caller's
-// other OpenMP regions nor other threads see a change. The earlier guard, dyn-var true and
+// alone, decided before the runtime looks at anything else. It is a per-task setting since
+// OpenMP 5.0 (checked with Debian 12's libgomp, GCC 12: another thread still reads the old
+// value), saved and restored here, so neither the caller's other OpenMP regions nor other
+// threads see a change. The earlier guard, dyn-var true and
 // nthreads-var 1, made libgomp consult the load average at every region: 4.8 µs a region against
 // 1.4 for an inactive one, and scaling L4 took 46.7 s against 42.8 (L3 8.74 s against 8.44), with
 // the same bits. What is left is libgomp's team barrier, a futex syscall per region (about 12k

@@ -9,6 +9,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -333,6 +334,73 @@ TEST_CASE("fixed vertices stay bit-identical", "[sd_optimizer]") {
   CHECK(stats.energy_after < 0.8 * tutte);
   CHECK(non_increasing(stats.history, tutte));
   CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
+}
+
+// assemble() writes H in place into hessian_pattern's layout; it must give exactly the matrix
+// that setFromTriplets makes of the faces' 6×6 blocks in face order (the pull's diagonal last):
+// same pattern, same bits, so that the factorizations, hence the layouts, do not change.
+TEST_CASE("assemble's Hessian is setFromTriplets' of the face blocks, bit for bit", "[sd_optimizer]") {
+  const MeshData mesh = read_mesh(data_path("bumpy_square.obj"));
+  const Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);
+  const int n = static_cast<int>(mesh.V.rows());
+  const Topology topology = analyze_topology(mesh.F, n);
+  ScaffoldOptions refined;
+  refined.rho = 20.0;  // free scaffold vertices too
+  const Scaffold S = build_scaffold(UV, topology.boundary_loops.front(), {}, refined);
+  const Eigen::MatrixX2d W = union_positions(UV, S);
+  const Eigen::MatrixXi UF = union_faces(mesh.F, S);
+  const RestShape rest = concatenate(rest_shape(mesh.V, mesh.F), rest_shape(W, S.faces));
+  ConstraintMap pulled;
+  pulled.emplace(n / 3, Eigen::Vector2d(0.1, -0.2));
+  pulled.emplace(2 * n / 3, Eigen::Vector2d(-0.3, 0.05));
+
+  sd_detail::Problem p;
+  p.F = &UF;
+  p.rest = &rest;
+  p.num_mesh_faces = mesh.F.rows();
+  p.mesh_area = rest.area.head(mesh.F.rows()).sum();
+  p.scaffold_lambda = 0.01;
+  p.pull = &pulled;
+  p.pull_weight = 3.0;
+  p.dof.assign(W.rows(), -1);
+  std::vector<bool> fixed(W.rows(), false);
+  for (int v : S.box_vertices) fixed[v] = true;
+  fixed[0] = fixed[n / 2] = true;  // eliminated corners of some faces
+  for (Eigen::Index v = 0; v < W.rows(); ++v)
+    if (!fixed[v]) p.dof[v] = p.num_free++;
+  REQUIRE(p.num_free > n);  // some scaffold vertices are unknowns
+
+  for (const SdMethod method : {SdMethod::ProjectedNewton, SdMethod::Slim}) {
+    Eigen::SparseMatrix<double> H;
+    Eigen::VectorXd gradient;
+    sd_detail::AssemblyScratch scratch;
+    sd_detail::assemble(p, W, method, H, gradient, scratch);
+
+    std::vector<Eigen::Triplet<double>> triplets;
+    for (Eigen::Index f = 0; f < UF.rows(); ++f) {
+      const Eigen::Matrix<double, 4, 6> A = jacobian_operator(rest.inverse_edges[f]);
+      const Eigen::Matrix2d J = face_jacobian(rest, UF, W, f);
+      const Eigen::Matrix4d K = method == SdMethod::Slim ? slim_proxy_hessian(J) : symmetric_dirichlet_hessian(J, true);
+      const Eigen::Matrix<double, 6, 6> block = p.face_weight(f) * (A.transpose() * K * A);
+      for (int a = 0; a < 6; ++a)
+        for (int b = 0; b < 6; ++b) {
+          const int da = p.dof[UF(f, a / 2)], db = p.dof[UF(f, b / 2)];
+          if (da < 0 || db < 0) continue;
+          const int row = 2 * da + a % 2, col = 2 * db + b % 2;
+          if (col <= row) triplets.emplace_back(row, col, block(a, b));
+        }
+    }
+    for (const auto& [v, target] : pulled)
+      for (int r = 0; r < 2; ++r) triplets.emplace_back(2 * p.dof[v] + r, 2 * p.dof[v] + r, 2 * p.pull_weight);
+    Eigen::SparseMatrix<double> reference(2 * p.num_free, 2 * p.num_free);
+    reference.setFromTriplets(triplets.begin(), triplets.end());
+
+    REQUIRE(H.isCompressed());
+    REQUIRE(H.nonZeros() == reference.nonZeros());
+    CHECK(std::equal(H.outerIndexPtr(), H.outerIndexPtr() + H.cols() + 1, reference.outerIndexPtr()));
+    CHECK(std::equal(H.innerIndexPtr(), H.innerIndexPtr() + H.nonZeros(), reference.innerIndexPtr()));
+    CHECK(std::memcmp(H.valuePtr(), reference.valuePtr(), sizeof(double) * static_cast<std::size_t>(H.nonZeros())) == 0);
+  }
 }
 
 TEST_CASE("reusing the factor as a CG preconditioner reaches the exact-Newton energy", "[sd_optimizer]") {

@@ -387,20 +387,14 @@ struct AssemblyScratch {
   std::vector<char> in_face;            // free vertex is a corner of some face
 };
 
-// Gradient and (PSD) Hessian of the total energy over the unknowns; lower triangle only.
-// H is built in place: its pattern first (unknowns 2d, 2d+1 of free vertex d couple with those of
-// the free vertices sharing a face with d), then each face's 6×6 block added into its slots in
-// face order, the pull's diagonal last. Every entry thus sums its terms in the order
-// setFromTriplets would sum a list of them (at most one per face), so H has the same bits, without
-// that list (21 entries per face) and its sort: scaling L3 (18k vertices) took 6.64 s against 6.90,
-// with peak RSS 84 MB against 125, and gave the same layout.
-inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod method,
-                     Eigen::SparseMatrix<double>& H, Eigen::VectorXd& gradient, AssemblyScratch& scratch) {
+// H's pattern (lower triangle, compressed, values zero) for p's unknowns: column 2u + r of free
+// vertex u holds rows 2u + r (and 2u + 1 when r = 0), then 2w, 2w + 1 for each free vertex w > u
+// that shares a face with u, in increasing w (scratch.later[start[u] ..][.. distinct[u]]).
+// assemble() relies on this layout to find a face's entries without searching each one.
+inline void hessian_pattern(const Problem& p, Eigen::SparseMatrix<double>& H, AssemblyScratch& scratch) {
   const Eigen::MatrixXi& F = *p.F;
   const int m = p.num_free;
   auto corner_dof = [&](Eigen::Index f, int k) { return p.dof[F(f, k)]; };  // -1: eliminated
-
-  // The pattern, column by column: free vertex d's later neighbours, sorted and without repeats.
   std::vector<int>& start = scratch.start;
   std::vector<int>& later = scratch.later;
   std::vector<int>& cursor = scratch.cursor;
@@ -444,20 +438,35 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
   int* inner = H.innerIndexPtr();
   Eigen::Index q = 0;
   for (int d = 0; d < m; ++d)
-    for (int r = 0; r < 2; ++r) {  // column 2d + r: rows 2d + r (and 2d + 1 for x), then the later neighbours'
+    for (int r = 0; r < 2; ++r) {
       outer[2 * d + r] = static_cast<int>(q);
       if (!in_face[d]) continue;
       for (int row = 2 * d + r; row < 2 * d + 2; ++row) inner[q++] = row;
       for (int j = start[d]; j < start[d] + distinct[d]; ++j) inner[q++] = 2 * later[j], inner[q++] = 2 * later[j] + 1;
     }
   outer[2 * m] = static_cast<int>(q);
+  std::fill(H.valuePtr(), H.valuePtr() + nnz, 0.0);
+}
+
+// Gradient and (PSD) Hessian of the total energy over the unknowns; lower triangle only.
+// H is built in place: hessian_pattern first, then each face's 6×6 block added into its slots
+// in face order, the pull's diagonal last. Every entry thus sums its terms in the order
+// setFromTriplets would sum a list of them (at most one per face), so H has the same bits, without
+// that list (21 entries per face) and its sort: scaling L3 (18k vertices) took 6.64 s against 6.90,
+// with peak RSS 84 MB against 125, and gave the same layout.
+inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod method,
+                     Eigen::SparseMatrix<double>& H, Eigen::VectorXd& gradient, AssemblyScratch& scratch) {
+  const Eigen::MatrixXi& F = *p.F;
+  const int m = p.num_free;
+  auto corner_dof = [&](Eigen::Index f, int k) { return p.dof[F(f, k)]; };  // -1: eliminated
+  hessian_pattern(p, H, scratch);
+  const int* outer = H.outerIndexPtr();
   double* value = H.valuePtr();
-  std::fill(value, value + nnz, 0.0);
-  // Where free vertex w sits among free vertex u's later neighbours (w > u): the entries coupling
-  // them are then found by arithmetic on H's column layout above, one search per face edge.
+  // Where free vertex w sits among free vertex u's later neighbours (w > u), so that the entries
+  // coupling them follow from the pattern's layout: one search per face edge.
   auto position = [&](int u, int w) {
-    return static_cast<int>(std::lower_bound(later.begin() + start[u], later.begin() + start[u] + distinct[u], w) -
-                            (later.begin() + start[u]));
+    const auto first = scratch.later.begin() + scratch.start[u];
+    return static_cast<int>(std::lower_bound(first, first + scratch.distinct[u], w) - first);
   };
 
   gradient = Eigen::VectorXd::Zero(2 * m);
@@ -490,7 +499,7 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
       for (int b = 0; b < 6; ++b) {
         const int row = index[a], col = index[b];
         if (col < 0 || col > row) continue;
-        // Column col = 2u + r holds rows 2u + r (.. 2u + 1), then 2w, 2w + 1 per later neighbour w.
+        // hessian_pattern's layout: column 2u + r holds 2u + r (.. 2u + 1), then 2w, 2w + 1 per w > u.
         const int slot = a / 2 == b / 2 ? outer[col] + (row - col)
                                          : outer[col] + 2 - col % 2 + 2 * later_position[a / 2][b / 2] + row % 2;
         value[slot] += local_H(a, b);
