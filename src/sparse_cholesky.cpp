@@ -65,8 +65,10 @@ struct Common {
 // nthreads-var 1, made libgomp consult the load average at every region: 4.8 µs a region against
 // 1.4 for an inactive one, and scaling L4 took 46.7 s against 42.8 (L3 8.74 s against 8.44), with
 // the same bits. What is left is libgomp's team barrier, a futex syscall per region (about 12k
-// regions per factorization at 18k vertices). With an OpenMP build of OpenBLAS,
-// the factorization's BLAS calls run on one thread too; the solve's do not.
+// regions per factorization at 18k vertices). nthreads-var is set to 1 as well, for an OpenMP
+// build of OpenBLAS: it sizes its work by omp_get_max_threads(), and its level-3 work items wait
+// for each other, so planned for two threads and run in an inactive region by one they could
+// never finish; with 1 the factorization's BLAS calls run on one thread (the solve's do not).
 // The runtime is the one CHOLMOD itself is linked with, found through CHOLMOD's own library
 // handle and dlsym rather than linked here: the library then depends on no particular OpenMP
 // runtime, and the guard does nothing when CHOLMOD has none.
@@ -79,10 +81,14 @@ class OneOpenMPThread {
     if (!active || !omp.available()) return;
     omp_ = &omp;
     saved_levels_ = omp.get_max_active_levels();
+    saved_threads_ = omp.get_max_threads();
     omp.set_max_active_levels(0);
+    omp.set_num_threads(1);
   }
   ~OneOpenMPThread() {
-    if (omp_) omp_->set_max_active_levels(saved_levels_);
+    if (!omp_) return;
+    omp_->set_num_threads(saved_threads_);
+    omp_->set_max_active_levels(saved_levels_);
   }
   OneOpenMPThread(const OneOpenMPThread&) = delete;
   OneOpenMPThread& operator=(const OneOpenMPThread&) = delete;
@@ -91,7 +97,9 @@ class OneOpenMPThread {
   struct Runtime {
     int (*get_max_active_levels)() = nullptr;
     void (*set_max_active_levels)(int) = nullptr;
-    bool available() const { return get_max_active_levels && set_max_active_levels; }
+    int (*get_max_threads)() = nullptr;
+    void (*set_num_threads)(int) = nullptr;
+    bool available() const { return get_max_active_levels && set_max_active_levels && get_max_threads && set_num_threads; }
   };
   static const Runtime& runtime() {
     static const Runtime found = [] {
@@ -104,12 +112,15 @@ class OneOpenMPThread {
       Runtime r;
       r.get_max_active_levels = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_max_active_levels"));
       r.set_max_active_levels = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_max_active_levels"));
+      r.get_max_threads = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_max_threads"));
+      r.set_num_threads = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_num_threads"));
       return r;
     }();
     return found;
   }
-  const Runtime* omp_ = nullptr;  // set while the caller's setting is held
+  const Runtime* omp_ = nullptr;  // set while the caller's settings are held
   int saved_levels_ = 1;
+  int saved_threads_ = 1;
 };
 
 // The lower triangle of a compressed symmetric matrix, as CHOLMOD sees it (no copy).

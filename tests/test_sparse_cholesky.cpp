@@ -234,18 +234,29 @@ TEST_CASE("SparseCholesky analyses a new pattern in the last mode first, with th
   REQUIRE(cholesky.factorize(coupled));  // analysed straight in supernodal mode
   CHECK(cholesky.supernodal());
   CHECK(solves(coupled));
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(coupled.rows(), -1.0, 2.0);
+  auto same_bits = [&](SparseCholesky& other) {
+    const Eigen::VectorXd x = cholesky.solve(b), y = other.solve(b);
+    return std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0;
+  };
   SparseCholesky fresh(bound);
   REQUIRE(fresh.factorize(coupled));
-  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(coupled.rows(), -1.0, 2.0);
-  const Eigen::VectorXd x = cholesky.solve(b), y = fresh.solve(b);
-  CHECK(std::memcmp(x.data(), y.data(), sizeof(double) * static_cast<std::size_t>(x.size())) == 0);
+  CHECK(same_bits(fresh));
+  // The same with a given elimination order, as the SD optimizer factors.
+  const std::vector<int> order = SparseCholesky::nested_dissection(coupled);
+  REQUIRE(cholesky.factorize(big, 0.0, &order));
+  REQUIRE(cholesky.supernodal());
+  REQUIRE(cholesky.factorize(coupled, 0.0, &order));
+  SparseCholesky fresh_ordered(bound);
+  REQUIRE(fresh_ordered.factorize(coupled, 0.0, &order));
+  CHECK(same_bits(fresh_ordered));
   REQUIRE(cholesky.factorize(small));  // below the bound: back to simplicial
   CHECK_FALSE(cholesky.supernodal());
   CHECK(solves(small));
   REQUIRE(cholesky.factorize(big));
   CHECK(cholesky.supernodal());
   CHECK(solves(big));
-  CHECK(cholesky.analyses() == 4);
+  CHECK(cholesky.analyses() == 6);
 }
 
 // CHOLMOD 3's supernodal factorization asks OpenMP for a compile-time 4 threads, far too many on

@@ -28,6 +28,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -445,7 +446,9 @@ inline void hessian_pattern(const Problem& p, Eigen::SparseMatrix<double>& H, As
       for (int j = start[d]; j < start[d] + distinct[d]; ++j) inner[q++] = 2 * later[j], inner[q++] = 2 * later[j] + 1;
     }
   outer[2 * m] = static_cast<int>(q);
-  std::fill(H.valuePtr(), H.valuePtr() + nnz, 0.0);
+  // -0.0 + x is x for every x, +0.0 included: each slot (every one has a term) then holds its
+  // first term exactly, as setFromTriplets's would, even when that term is -0.0.
+  std::fill(H.valuePtr(), H.valuePtr() + nnz, -0.0);
 }
 
 // Gradient and (PSD) Hessian of the total energy over the unknowns; lower triangle only.
@@ -509,7 +512,10 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
   if (p.pull)
     for (const auto& [v, target] : *p.pull) {
       const int d = p.dof[v];
-      if (d < 0) continue;  // a free vertex is a corner of some face: its diagonal is in the pattern
+      if (d < 0) continue;
+      // Its diagonal is in the pattern only if it is a corner of some face (every free vertex
+      // is: movable means referenced, and scaffold points are triangulated).
+      if (!scratch.in_face[d]) throw std::logic_error("sd_optimizer: a pulled vertex is in no face");
       for (int r = 0; r < 2; ++r) {
         gradient(2 * d + r) += 2 * p.pull_weight * (W(v, r) - target(r));
         value[outer[2 * d + r]] += 2 * p.pull_weight;  // the diagonal comes first in its column

@@ -57,8 +57,9 @@
 // (scripts/install-deps.sh installs OpenBLAS's serial build; the CLI sets a threaded OpenBLAS to
 // one thread, see src/cli/main.cpp). CHOLMOD's own OpenMP loops (the supernodal factorization's
 // only; they write each entry once, so their bits never depended on the thread count) run on one
-// thread: the calling thread's max-active-levels is 0 for the call (every parallel region a team
-// of one) and restored; see src/sparse_cholesky.cpp for why and what it measured.
+// thread: the calling thread's max-active-levels is 0 (every parallel region a team of one) and
+// its nthreads-var 1 for the call, then restored; see src/sparse_cholesky.cpp for why and what it
+// measured.
 
 #pragma once
 
