@@ -61,10 +61,9 @@ struct Common {
 // alone, decided before the runtime looks at anything else. It is a per-task setting since
 // OpenMP 5.0 (checked with Debian 12's libgomp, GCC 12: another thread still reads the old
 // value), saved and restored here, so neither the caller's other OpenMP regions nor other
-// threads see a change. The earlier guard, dyn-var true and
-// nthreads-var 1, made libgomp consult the load average at every region: 4.8 µs a region against
-// 1.4 for an inactive one, and scaling L4 took 46.7 s against 42.8 (L3 8.74 s against 8.44), with
-// the same bits. What is left is libgomp's team barrier, a futex syscall per region (about 12k
+// threads see a change. The earlier guard, dyn-var true and nthreads-var 1, made libgomp consult
+// the load average at every region: 4.8 µs a region against 1.4 for an inactive one, and scaling
+// L4 took 46.7 s against 42.8 (L3 8.74 s against 8.44), with the same bits. What is left is libgomp's team barrier, a futex syscall per region (about 12k
 // regions per factorization at 18k vertices). nthreads-var is set to 1 as well, for an OpenMP
 // build of OpenBLAS: it sizes its work by omp_get_max_threads(), and its level-3 work items wait
 // for each other, so planned for two threads and run in an inactive region by one they could
@@ -142,7 +141,6 @@ struct SparseCholesky::Impl {
   bool factored = false;          // the last factorize() succeeded
   Eigen::Index size = 0;
   int analyses = 0;
-  bool supernodal_last = false;   // the mode the last analysis chose
   double flops = 0;               // of the last analysed factorization
 
   ~Impl() { release(); }
@@ -212,10 +210,14 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
       if (!d.factor) throw std::runtime_error("CHOLMOD analysis returned no factor");
     };
     // The flops that decide the mode are known only after an analysis, so analyse in the mode
-    // the last analysis chose (a SCAF run's patterns change a little at a time: nearly always
+    // of the factor being replaced (a SCAF run's patterns change a little at a time: nearly always
     // the right one) and again only when the flops say otherwise.
-    std::vector<int> perm = ordering ? *ordering : std::vector<int>{};  // CHOLMOD is not const-correct
-    analyze(ordering ? &perm : nullptr, d.supernodal_last ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL);
+    std::vector<int> perm;  // CHOLMOD is not const-correct
+    auto analyze_in_given_order = [&](int mode) {
+      perm = ordering ? *ordering : std::vector<int>{};
+      analyze(ordering ? &perm : nullptr, mode);
+    };
+    analyze_in_given_order(d.factor && d.factor->is_super ? CHOLMOD_SUPERNODAL : CHOLMOD_SIMPLICIAL);
     const bool supernodal = c.fl > d.supernodal_above;
     if (supernodal && !d.factor->is_super) {
       // The same elimination order again (the simplicial analysis's final, postordered one),
@@ -224,10 +226,8 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
       perm.assign(final_order, final_order + d.factor->n);
       analyze(&perm, CHOLMOD_SUPERNODAL);
     } else if (!supernodal && d.factor->is_super) {
-      perm = ordering ? *ordering : std::vector<int>{};
-      analyze(ordering ? &perm : nullptr, CHOLMOD_SIMPLICIAL);
+      analyze_in_given_order(CHOLMOD_SIMPLICIAL);
     }
-    d.supernodal_last = supernodal;
     d.flops = c.fl;
     d.outer.assign(A->outerIndexPtr(), A->outerIndexPtr() + A->cols() + 1);
     d.inner.assign(A->innerIndexPtr(), A->innerIndexPtr() + A->nonZeros());

@@ -353,6 +353,7 @@ struct Problem {
   double face_weight(Eigen::Index f) const {
     return f < num_mesh_faces ? rest->area(f) / mesh_area : scaffold_lambda;
   }
+  int corner_dof(Eigen::Index f, int k) const { return dof[(*F)(f, k)]; }  // -1: eliminated
 };
 
 struct Energy {
@@ -395,7 +396,6 @@ struct AssemblyScratch {
 inline void hessian_pattern(const Problem& p, Eigen::SparseMatrix<double>& H, AssemblyScratch& scratch) {
   const Eigen::MatrixXi& F = *p.F;
   const int m = p.num_free;
-  auto corner_dof = [&](Eigen::Index f, int k) { return p.dof[F(f, k)]; };  // -1: eliminated
   std::vector<int>& start = scratch.start;
   std::vector<int>& later = scratch.later;
   std::vector<int>& cursor = scratch.cursor;
@@ -405,11 +405,11 @@ inline void hessian_pattern(const Problem& p, Eigen::SparseMatrix<double>& H, As
   in_face.assign(m, 0);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
-      const int a = corner_dof(f, k);
+      const int a = p.corner_dof(f, k);
       if (a < 0) continue;
       in_face[a] = 1;
       for (int l = 0; l < k; ++l) {
-        const int b = corner_dof(f, l);
+        const int b = p.corner_dof(f, l);
         if (b >= 0) ++start[std::min(a, b) + 1];
       }
     }
@@ -418,10 +418,10 @@ inline void hessian_pattern(const Problem& p, Eigen::SparseMatrix<double>& H, As
   cursor.assign(start.begin(), start.end() - 1);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
-      const int a = corner_dof(f, k);
+      const int a = p.corner_dof(f, k);
       if (a < 0) continue;
       for (int l = 0; l < k; ++l) {
-        const int b = corner_dof(f, l);
+        const int b = p.corner_dof(f, l);
         if (b >= 0) later[cursor[std::min(a, b)]++] = std::max(a, b);
       }
     }
@@ -461,7 +461,6 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
                      Eigen::SparseMatrix<double>& H, Eigen::VectorXd& gradient, AssemblyScratch& scratch) {
   const Eigen::MatrixXi& F = *p.F;
   const int m = p.num_free;
-  auto corner_dof = [&](Eigen::Index f, int k) { return p.dof[F(f, k)]; };  // -1: eliminated
   hessian_pattern(p, H, scratch);
   const int* outer = H.outerIndexPtr();
   double* value = H.valuePtr();
@@ -477,7 +476,7 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
     std::array<int, 6> index;
     bool any = false;
     for (int k = 0; k < 3; ++k) {
-      const int d = corner_dof(f, k);
+      const int d = p.corner_dof(f, k);
       index[2 * k] = d < 0 ? -1 : 2 * d;
       index[2 * k + 1] = d < 0 ? -1 : 2 * d + 1;
       any = any || d >= 0;
@@ -486,7 +485,7 @@ inline void assemble(const Problem& p, const Eigen::MatrixX2d& W, SdMethod metho
     std::array<std::array<int, 3>, 3> later_position{};  // of the later corner, for a pair of free corners
     for (int k = 0; k < 3; ++k)
       for (int l = 0; l < k; ++l) {
-        const int a = corner_dof(f, k), b = corner_dof(f, l);
+        const int a = p.corner_dof(f, k), b = p.corner_dof(f, l);
         if (a >= 0 && b >= 0) later_position[k][l] = later_position[l][k] = position(std::min(a, b), std::max(a, b));
       }
     const Eigen::Matrix<double, 4, 6> A = jacobian_operator(p.rest->inverse_edges[f]);
