@@ -92,7 +92,8 @@ struct Pipeline {
   }
 
   // work() with its progress reported within share `part` of `parts` equal shares of its stage, so
-  // that a stage run in parts (flip removal's rounds, a pull's legs) never reports going back.
+  // that a stage run in parts (flip removal's and remeshing's rounds, a pull's legs) never reports
+  // going back.
   template <class Work>
   StageStats in_share(int part, int parts, Work work) {
     struct Restore {
@@ -207,7 +208,8 @@ struct Pipeline {
 
       Eigen::MatrixX2d P = W.topRows(n);
       S.points = W.bottomRows(W.rows() - n);
-      record(remesh_scaffold(P, S, options.remesh, control));
+      // Round r remeshes after flip removal's round r: at most max_rounds of them.
+      record(in_share(round, max_rounds, [&] { return remesh_scaffold(P, S, options.remesh, control); }));
       ++result.remesh_rounds;
       join(P, S, W, union_F, rest);
     }

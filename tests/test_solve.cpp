@@ -101,23 +101,28 @@ static void require_progress_names_stages(const std::vector<Progress>& calls, co
 // Every report gives the same `attempts`, here all made: the attempts run 1, 2, ..., attempts in
 // turn, each new one starting with a pull, a restart's init or (after a pull that took no step)
 // the flip removal of its snap; within one attempt neither the flip-removal fraction (each remesh
-// round reports within its own share) nor the pull's (each leg likewise) goes back.
+// round reports within its own share), nor the remeshing's (likewise), nor the pull's (each leg
+// likewise) goes back.
 static void require_progress_counts_attempts(const std::vector<Progress>& calls, int attempts) {
   REQUIRE(!calls.empty());
   CHECK(calls.front().attempt == 1);
   CHECK(calls.back().attempt == attempts);
-  double flip_removal = 0, pull = 0;
+  double flip_removal = 0, remesh = 0, pull = 0;
   for (std::size_t i = 0; i < calls.size(); ++i) {
     INFO("report " << i << ": " << calls[i].stage << " " << calls[i].fraction << ", attempt " << calls[i].attempt);
     CHECK(calls[i].attempts == attempts);
     if (i > 0 && calls[i].attempt != calls[i - 1].attempt) {
       CHECK(calls[i].attempt == calls[i - 1].attempt + 1);
       CHECK((calls[i].stage == "pull" || calls[i].stage == "init" || calls[i].stage == "flip_removal"));
-      flip_removal = pull = 0;
+      flip_removal = remesh = pull = 0;
     }
     if (calls[i].stage == "flip_removal") {
       CHECK(calls[i].fraction >= flip_removal);
       flip_removal = calls[i].fraction;
+    }
+    if (calls[i].stage == "remesh") {
+      CHECK(calls[i].fraction >= remesh);
+      remesh = calls[i].fraction;
     }
     if (calls[i].stage == "pull") {
       CHECK(calls[i].fraction >= pull);
@@ -237,7 +242,11 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
   CHECK(rounds_after_a_stall(result) == 0);
   Options patient = options;
   patient.remesh_stall_rounds = 3;
+  calls.clear();
+  patient.progress = [&](const Progress& p) { calls.push_back(p); };
   CHECK(rounds_after_a_stall(solve(e.data.V, e.data.F, mirrored, patient)) > 0);
+  patient.progress = nullptr;
+  require_progress_counts_attempts(calls, 5);  // with several remesh rounds in an attempt
 
   // Every attempt fails, so each init of restart_inits starts them all over from its P0: an
   // "init" stage, then as many attempts again. The result is the fewest flips over all of them.
