@@ -30,6 +30,7 @@
 #include <deque>
 #include <functional>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <queue>
 #include <random>
@@ -440,6 +441,22 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
   return 0;
 }
 
+// A whole decimal number in [lo, hi]: std::stoi alone takes "12abc" as 12, wraps "-1" for an
+// unsigned seed, and says only "stoi" when there is no number.
+long long whole_number(const std::string& text, const std::string& name, long long lo, long long hi) {
+  std::size_t used = 0;
+  long long value = 0;
+  try {
+    value = std::stoll(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used == 0 || used != text.size() || value < lo || value > hi)
+    throw std::runtime_error(name + " must be a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                             "], got '" + text + "'");
+  return value;
+}
+
 int usage() {
   std::fprintf(stderr,
                "usage: ip-corpus patch MESH SEED FACES OUT.off\n"
@@ -455,12 +472,20 @@ int usage() {
 int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 1, argv + argc);
   try {
-    if (args.size() == 5 && args[0] == "patch") return cmd_patch(args[1], std::stoi(args[2]), std::stoi(args[3]), args[4]);
+    constexpr long long int_max = std::numeric_limits<int>::max();
+    if (args.size() == 5 && args[0] == "patch")
+      return cmd_patch(args[1], static_cast<int>(whole_number(args[2], "SEED", 0, int_max)),
+                       static_cast<int>(whole_number(args[3], "FACES", 1, int_max)), args[4]);
     if (args.size() == 3 && args[0] == "cut") return cmd_cut(args[1], args[2]);
-    if (args.size() == 4 && args[0] == "subdivide") return cmd_subdivide(args[1], std::stoi(args[2]), args[3]);
+    // Each Loop level quadruples the faces: 8 levels make a 1k-face mesh 65M faces.
+    if (args.size() == 4 && args[0] == "subdivide")
+      return cmd_subdivide(args[1], static_cast<int>(whole_number(args[2], "LEVELS", 0, 8)), args[3]);
     if (args.size() == 3 && args[0] == "reference") return cmd_reference(args[1], args[2]);
     if (args.size() == 6 && args[0] == "constraints")
-      return cmd_constraints(args[1], args[2], args[3], std::stoull(args[4]), args[5]);
+      return cmd_constraints(args[1], args[2], args[3],
+                             static_cast<unsigned long long>(
+                                 whole_number(args[4], "SEED", 0, std::numeric_limits<long long>::max())),
+                             args[5]);
     return usage();
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
