@@ -72,7 +72,23 @@ std::string format_point(double u, double v) {
   return "(" + format_number(u) + ", " + format_number(v) + ")";
 }
 
-std::string in_quotes(std::string_view token) { return "'" + std::string(token) + "'"; }
+// A token as the file had it, but printable: a control byte (a NUL would end the message that
+// what() returns) shows as \xNN, and a very long token by its first 64 bytes.
+std::string in_quotes(std::string_view token) {
+  constexpr std::size_t shown = 64;
+  std::string out = "'";
+  for (const char c : token.substr(0, shown)) {
+    const auto byte = static_cast<unsigned char>(c);
+    if (byte >= 0x20 && byte != 0x7f) {
+      out += c;
+      continue;
+    }
+    char escaped[8];
+    std::snprintf(escaped, sizeof escaped, "\\x%02x", byte);
+    out += escaped;
+  }
+  return out + (token.size() > shown ? "...'" : "'");
+}
 
 // ---------------------------------------------------------------------------------------------
 // Number parsing
@@ -139,25 +155,63 @@ void require_coordinates(const std::vector<std::string_view>& tokens, size_t cou
 // ---------------------------------------------------------------------------------------------
 // Whole-file reading and line splitting
 
-std::string read_file(const std::string& path) {
+// What read_file checks as it reads, so that an endless stream given as a file (/dev/zero,
+// /dev/urandom) stops within its first bytes instead of filling the memory: a text format has no
+// NUL byte, and a PLY file starts with the line "ply".
+enum class FileKind { text, ply };
+
+std::string read_file(const std::string& path, FileKind kind) {
   const std::string cannot_open = "cannot open '" + path + "'";
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) fail(cannot_open, "is a directory");
   std::FILE* file = std::fopen(path.c_str(), "rb");
   if (!file) fail(cannot_open, std::strerror(errno));
-  // Straight into the string, sized from the file system; the loop after it copes with a file
-  // whose size is unknown (a pipe) or that grew meanwhile.
-  std::error_code size_error;
-  const auto size = std::filesystem::file_size(path, size_error);
-  std::string content(size_error ? 0 : static_cast<size_t>(size), '\0');
-  content.resize(std::fread(content.data(), 1, content.size(), file));
-  char buffer[1 << 16];
-  size_t got = 0;
-  while ((got = std::fread(buffer, 1, sizeof buffer, file)) > 0) content.append(buffer, got);
-  const bool read_error = std::ferror(file) != 0;
-  const int saved_errno = errno;
-  std::fclose(file);
-  if (read_error) fail("cannot read '" + path + "'", std::strerror(saved_errno));
+  struct Closer {
+    std::FILE* file;
+    ~Closer() { std::fclose(file); }
+  } closer{file};
+  std::string content;
+  std::size_t have = 0, checked = 0;  // bytes read, bytes checked
+  auto check = [&] {
+    if (kind == FileKind::text) {
+      const void* nul = std::memchr(content.data() + checked, '\0', have - checked);
+      if (nul)
+        fail(path, "byte " + std::to_string(static_cast<const char*>(nul) - content.data()) +
+                       " is a NUL byte: this is not a text file");
+    } else if (checked < 4 && have >= 4 && content.compare(0, 4, "ply\n") != 0 &&
+               content.compare(0, 4, "ply\r") != 0) {
+      fail(at_line(path, 1), "not a PLY file (the first line must be 'ply')");
+    }
+    checked = have;
+  };
+  try {
+    // Straight into the string, sized from the file system and grown for a file whose size is
+    // unknown (a pipe, a device) or that grew meanwhile; checked a chunk at a time.
+    constexpr std::size_t chunk = std::size_t{1} << 24;
+    std::error_code size_error;
+    const auto size = std::filesystem::file_size(path, size_error);
+    content.resize(size_error || size == 0 ? chunk : static_cast<std::size_t>(size));
+    for (;;) {
+      std::size_t got = 0;
+      if (have < content.size()) {
+        got = std::fread(content.data() + have, 1, std::min(chunk, content.size() - have), file);
+      } else {  // full: grow only if there is more (a file read to its known size mostly is not)
+        char probe[1 << 12];
+        got = std::fread(probe, 1, sizeof probe, file);
+        if (got > 0) {
+          content.resize(content.size() + std::max(chunk, content.size() / 2));
+          std::memcpy(content.data() + have, probe, got);
+        }
+      }
+      if (got == 0) break;
+      have += got;
+      check();
+    }
+    content.resize(have);
+  } catch (const std::bad_alloc&) {
+    fail(path, "too large to read into memory (" + std::to_string(have) + " bytes read)");
+  }
+  if (std::ferror(file)) fail("cannot read '" + path + "'", std::strerror(errno));
   return content;
 }
 
@@ -341,8 +395,16 @@ class ObjReader {
       split(strip_comment(line), tokens);
       if (!tokens.empty()) parse_line(tokens, at_line(path_, lines.line_number()));
     }
-    MeshData data = assemble();
-    if (!unknown_keywords_.empty()) data.warnings.push_back(unknown_keyword_warning());
+    if (unknown_keywords_.empty()) return assemble();
+    // A file of lines that are not OBJ ("V 0 0 0", a PLY named .obj) has no vertices: the lines
+    // ignored say why.
+    MeshData data;
+    try {
+      data = assemble();
+    } catch (const InputError& e) {
+      throw InputError(std::string(e.what()) + "; " + unknown_keywords());
+    }
+    data.warnings.push_back(path_ + ": " + unknown_keywords());
     return data;
   }
 
@@ -527,11 +589,17 @@ class ObjReader {
     return UV;
   }
 
-  std::string unknown_keyword_warning() const {
+  std::string unknown_keywords() const {
+    constexpr std::size_t listed = 8;  // a binary file read as OBJ has thousands
     std::string list;
-    for (const auto& [keyword, count] : unknown_keywords_)
+    std::size_t k = 0;
+    for (const auto& [keyword, count] : unknown_keywords_) {
+      if (k++ == listed) break;
       list += (list.empty() ? "" : ", ") + in_quotes(keyword) + " (" + std::to_string(count) + "x)";
-    return path_ + ": ignored lines with unknown keywords: " + list;
+    }
+    if (unknown_keywords_.size() > listed)
+      list += " and " + std::to_string(unknown_keywords_.size() - listed) + " other keywords";
+    return "ignored lines with unknown keywords: " + list;
   }
 
   const std::string& path_;
@@ -839,6 +907,13 @@ class PlyReader {
       }
     }
     MeshData data = builder_.finish(path_);
+    // As in OFF: more data than the header announces means counts that do not match the data.
+    if (format_ == PlyFormat::Ascii && next_content_line(lines))
+      data.warnings.push_back(at_line(path_, lines.line_number()).str() +
+                              ": content after the header's last element ignored (do its element counts match the data?)");
+    if (format_ != PlyFormat::Ascii && offset < text.size())
+      data.warnings.push_back(path_ + ": " + std::to_string(text.size() - offset) +
+                              " byte(s) after the header's last element ignored (do its element counts match the data?)");
     if (options_.read_uv)
       data.UV = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>>(
           uv_.data(), builder_.num_vertices(), 2);
@@ -870,6 +945,7 @@ class PlyReader {
       if (keyword == "end_header") break;
       if (keyword == "comment" || keyword == "obj_info") continue;
       if (keyword == "format") {
+        if (has_format) fail(at, "a second 'format' line");
         read_format(at);
         has_format = true;
       } else if (keyword == "element") {
@@ -895,6 +971,10 @@ class PlyReader {
 
   void read_element(const Location& at) {
     if (tokens_.size() != 3) fail(at, "expected 'element <name> <count>'");
+    for (const PlyElement& earlier : elements_)  // the two this reader reads must be unambiguous
+      if (earlier.name == tokens_[1] && (earlier.name == "vertex" || earlier.name == "face"))
+        fail(at, "element " + in_quotes(tokens_[1]) + " is declared twice (first at line " +
+                     std::to_string(earlier.line) + ")");
     elements_.push_back(PlyElement{std::string(tokens_[1]), require_count(tokens_[2], at, "element count"), {}, at.line});
   }
 
@@ -920,6 +1000,10 @@ class PlyReader {
       property.type = require_type(tokens_[1], at);
       property.name = std::string(tokens_[2]);
     }
+    for (const PlyProperty& earlier : elements_.back().properties)
+      if (earlier.name == property.name)
+        fail(at, "property " + in_quotes(property.name) + " of element " + in_quotes(elements_.back().name) +
+                     " is declared twice");
     elements_.back().properties.push_back(property);
   }
 
@@ -1122,12 +1206,26 @@ std::string obj_text(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const E
   return out;
 }
 
-std::string temporary_name_next_to(const std::string& path) {
+// A fresh name in `directory`, short whatever the output's name: an output name near the 255
+// bytes a name may have leaves no room for a suffix.
+std::string temporary_name_in(const std::filesystem::path& directory) {
   std::random_device device;
   const unsigned long long token = (static_cast<unsigned long long>(device()) << 32) ^ device();
-  char suffix[32];
-  std::snprintf(suffix, sizeof suffix, ".tmp-%016llx", token);
-  return path + suffix;
+  char name[48];
+  std::snprintf(name, sizeof name, ".injective-param-%016llx.tmp", token);
+  return (directory / name).string();
+}
+
+// write() until everything is written; errno of the failure, or 0.
+int write_all(int fd, const std::string& content) {
+  std::size_t done = 0;
+  while (done < content.size()) {
+    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return n < 0 ? errno : EIO;
+    done += static_cast<std::size_t>(n);
+  }
+  return 0;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1181,50 +1279,74 @@ void check_against_earlier(const Constraint& c, const std::map<int, Constraint>&
 
 }  // namespace
 
-// A regular file (or a new name) is written to a temporary file next to it and renamed over it:
-// a failure midway leaves no partial file, and a reader never sees one. Through a symbolic link,
-// and into a FIFO or a character device (/dev/null, /dev/stdout), the bytes go in place where
-// the kernel's lookup leads: a rename would replace the link or the device, not write to it.
+std::string written_path(const std::string& path) {
+  namespace fs = std::filesystem;
+  const std::string cannot_write = "cannot write '" + path + "'";
+  if (path.empty()) fail(cannot_write, "the file name is empty");
+  std::error_code ec;
+  fs::path x = fs::absolute(path, ec);
+  if (ec) fail(cannot_write, ec.message());
+  // By hand, so that a link to a file not yet written resolves too.
+  for (int hops = 0; fs::is_symlink(fs::symlink_status(x, ec)); ++hops) {
+    if (hops == 40) fail(cannot_write, std::strerror(ELOOP));
+    const fs::path to = fs::read_symlink(x, ec);
+    if (ec) fail(cannot_write, ec.message());
+    x = to.is_absolute() ? to : x.parent_path() / to;
+  }
+  if (x.filename().string().size() > NAME_MAX) fail(cannot_write, std::strerror(ENAMETOOLONG));
+  const fs::path canonical = fs::weakly_canonical(x, ec);
+  if (ec) fail(cannot_write, ec.message());
+  return canonical.string();
+}
+
+bool is_standard_output(const std::string& path, int fd) {
+  struct stat file {}, stream {};
+  return ::stat(path.c_str(), &file) == 0 && ::fstat(fd, &stream) == 0 && file.st_dev == stream.st_dev &&
+         file.st_ino == stream.st_ino;
+}
+
+// A regular file (or a new name) is written to a temporary file in the directory of the file it
+// lands on (written_path) and renamed over that file: a failure midway leaves no partial file, a
+// reader never sees one, and a symbolic link on the way stays a link to the new content. What
+// stdout or stderr already writes to (/dev/stdout, or the file the shell redirected it to) is
+// written through that descriptor, where it stands: opened anew it would be truncated under the
+// shell's `>>` and overwritten by what the program prints next. A FIFO or a character device
+// (/dev/null) is written in place: a rename would replace it, not write to it.
 void write_text_file(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
   const std::string cannot_write = "cannot write '" + path + "'";
-  std::error_code ec;
-  const fs::file_status status = fs::status(path, ec);  // of what the links lead to
-  if (fs::is_directory(status)) fail(cannot_write, "it is a directory");
-  const bool special = fs::exists(status) && !fs::is_regular_file(status);
-  if (special && !fs::is_character_file(status) && !fs::is_fifo(status))
-    fail(cannot_write, "it is neither a regular file, a character device nor a FIFO");
-  const bool in_place = special || fs::is_symlink(fs::symlink_status(path, ec));
-  const std::string written_to = in_place ? path : temporary_name_next_to(path);
-  // Non-blocking open: a FIFO that no process reads is an error, not a wait forever.
-  const int flags = O_WRONLY | O_CREAT | O_CLOEXEC | O_NONBLOCK | (in_place ? O_TRUNC : O_EXCL);
-  const int fd = ::open(written_to.c_str(), flags, 0666);
-  if (fd < 0) fail(cannot_write, errno == ENXIO ? "it is a FIFO that no process reads" : std::strerror(errno));
-  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
-  if (!in_place && fs::exists(status))  // the file renamed over keeps its mode
-    ::fchmod(fd, static_cast<mode_t>(status.permissions() & fs::perms::mask));
-  std::size_t done = 0;
-  int saved_errno = 0;
-  while (done < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) {
-      saved_errno = errno;
-      break;
+  for (const int fd : {STDOUT_FILENO, STDERR_FILENO})
+    if (is_standard_output(path, fd)) {
+      if (const int error = write_all(fd, content)) fail(cannot_write, std::strerror(error));
+      return;
     }
-    done += static_cast<std::size_t>(n);
+  struct stat st {};
+  const bool exists = ::stat(path.c_str(), &st) == 0;  // of what the links lead to
+  if (exists && S_ISDIR(st.st_mode)) fail(cannot_write, "it is a directory");
+  if (exists && !S_ISREG(st.st_mode)) {
+    if (!S_ISCHR(st.st_mode) && !S_ISFIFO(st.st_mode))
+      fail(cannot_write, "it is neither a regular file, a character device nor a FIFO");
+    // Non-blocking open: a FIFO that no process reads is an error, not a wait forever.
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) fail(cannot_write, errno == ENXIO ? "it is a FIFO that no process reads" : std::strerror(errno));
+    ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+    int error = write_all(fd, content);
+    if (::close(fd) != 0 && error == 0) error = errno;
+    if (error) fail(cannot_write, std::strerror(error));
+    return;
   }
-  if (::close(fd) != 0 && saved_errno == 0) saved_errno = errno;  // a full disk may show only here
-  std::error_code ignored;
-  if (done < content.size() || saved_errno != 0) {
-    if (!in_place) fs::remove(written_to, ignored);
-    fail(cannot_write, std::strerror(saved_errno ? saved_errno : EIO));
-  }
-  if (in_place) return;
-  fs::rename(written_to, path, ec);
-  if (ec) {
-    fs::remove(written_to, ignored);
-    fail(cannot_write, ec.message());
+  const fs::path target = written_path(path);
+  const std::string temporary = temporary_name_in(target.parent_path());
+  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+  if (fd < 0) fail(cannot_write, std::strerror(errno));
+  if (exists) ::fchmod(fd, st.st_mode & 07777);  // the file renamed over keeps its mode
+  int error = write_all(fd, content);
+  if (::close(fd) != 0 && error == 0) error = errno;  // a full disk may show only here
+  std::error_code ec, ignored;
+  if (error == 0) fs::rename(temporary, target, ec);
+  if (error != 0 || ec) {
+    fs::remove(temporary, ignored);
+    fail(cannot_write, error != 0 ? std::strerror(error) : ec.message());
   }
 }
 
@@ -1236,7 +1358,7 @@ MeshData read_mesh(const std::string& path, const ReadOptions& options) {
   if (extension != ".obj" && extension != ".off" && extension != ".ply")
     fail(path, "unsupported mesh format " + in_quotes(extension.empty() ? "(no extension)" : extension) +
                    " (supported: .obj, .off, .ply)");
-  const std::string text = read_file(path);
+  const std::string text = read_file(path, extension == ".ply" ? FileKind::ply : FileKind::text);
   if (extension == ".obj") return ObjReader(path, options).read(text);
   if (extension == ".ply") return PlyReader(path, options).read(text);
   if (options.read_uv) fail(path + " has no texture coordinates", "OFF files store none");
@@ -1244,7 +1366,7 @@ MeshData read_mesh(const std::string& path, const ReadOptions& options) {
 }
 
 ConstraintMap read_constraints(const std::string& path, int num_vertices) {
-  const std::string text = read_file(path);
+  const std::string text = read_file(path, FileKind::text);
   std::map<int, Constraint> by_vertex;
   std::map<std::pair<double, double>, Constraint> by_target;  // -0.0 and 0.0 are one target
   LineReader lines(text);

@@ -172,6 +172,22 @@ Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices) {
     return std::tie(x.lo, x.hi, x.face, x.corner) < std::tie(y.lo, y.hi, y.face, y.corner);
   });
 
+  // A face given twice (in either orientation) shows otherwise only through what it does to its
+  // edges: name it.
+  std::vector<std::pair<std::array<int, 3>, int>> corner_sets(m);
+  for (int f = 0; f < m; ++f) {
+    std::array<int, 3> key{F(f, 0), F(f, 1), F(f, 2)};
+    std::sort(key.begin(), key.end());
+    corner_sets[f] = {key, f};
+  }
+  std::sort(corner_sets.begin(), corner_sets.end());
+  for (int k = 1; k < m; ++k)
+    if (corner_sets[k].first == corner_sets[k - 1].first) {
+      const int earlier = corner_sets[k - 1].second, later = corner_sets[k].second;  // same key: by index
+      if (t.num_duplicate_faces++ == 0 || later < t.first_duplicate_face[1])
+        t.first_duplicate_face[0] = earlier, t.first_duplicate_face[1] = later;
+    }
+
   // Corners (f, c) of one vertex glued across manifold edges form its fans.
   UnionFind corners(3 * m);
   UnionFind components(num_vertices);
@@ -243,6 +259,9 @@ Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices) {
 std::string Topology::why_not_disk() const {
   std::vector<std::string> reasons;
   auto edge = [](const int e[2]) { return "(" + std::to_string(e[0]) + ", " + std::to_string(e[1]) + ")"; };
+  if (num_duplicate_faces > 0)
+    reasons.push_back(std::to_string(num_duplicate_faces) + " face(s) with the same three corners as an earlier face, first face " +
+                      std::to_string(first_duplicate_face[1]) + " (repeats face " + std::to_string(first_duplicate_face[0]) + ")");
   if (num_nonmanifold_edges > 0)
     reasons.push_back(std::to_string(num_nonmanifold_edges) + " non-manifold edge(s) with more than two faces, first " + edge(first_nonmanifold_edge));
   if (num_misoriented_edges > 0)

@@ -215,5 +215,51 @@ expect 1 "^error: .*vertices" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constrain
 head -n -1 "$DATA/grid_valid.obj" >"$TMP/fewer.obj"
 expect 1 "^error: .*faces differ" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/fewer.obj"
 
+# --- outputs through descriptors, links and limits ---
+ok() { passed=$((passed + 1)); }
+ko() { failed=$((failed + 1)); echo "FAIL: $1"; }
+S_OBJ=$EX/saddle.obj
+S_C=$EX/saddle.constraints
+# -o /dev/stdout into a file: the OBJ alone (the summary goes to stderr), and check certifies it.
+"$CLI" solve "$S_OBJ" "$S_C" -o /dev/stdout >"$TMP/stdout.obj" 2>"$TMP/stdout.err"
+"$CLI" check "$S_OBJ" "$S_C" "$TMP/stdout.obj" >/dev/null 2>&1 && grep -q '^success: certified' "$TMP/stdout.err" && ok ||
+  ko "-o /dev/stdout > file is not a clean OBJ with the summary on stderr"
+# --report /dev/stdout >> log: appended, nothing the log held is lost.
+printf 'KEEP THIS LINE\n' >"$TMP/log.txt"
+"$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/r1.obj" --report /dev/stdout --quiet >>"$TMP/log.txt" 2>/dev/null
+head -1 "$TMP/log.txt" | grep -q '^KEEP THIS LINE$' && grep -q '"success": true' "$TMP/log.txt" && ok ||
+  ko "--report /dev/stdout >> log truncated the log"
+# Through a symbolic link: the link stays a link, to the new content.
+printf 'old\n' >"$TMP/target.obj"
+ln -s target.obj "$TMP/to-target.obj"
+"$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/to-target.obj" --quiet >/dev/null 2>&1
+[ -L "$TMP/to-target.obj" ] && "$CLI" check "$S_OBJ" "$S_C" "$TMP/target.obj" >/dev/null 2>&1 && ok || ko "writing through a link"
+# A write that fails (file-size limit) leaves the old file, through a link too, and no temporary.
+printf 'old\n' >"$TMP/target.obj"
+expect 1 "^error: cannot write '.*to-target.obj': File too large" -- bash -c "ulimit -f 1; exec '$CLI' solve '$S_OBJ' '$S_C' -o '$TMP/to-target.obj' --quiet"
+[ "$(cat "$TMP/target.obj")" = old ] && [ -L "$TMP/to-target.obj" ] && ! ls -a "$TMP" | grep -q '\.tmp$' && ok ||
+  ko "a failed write through a link damaged its target or left a temporary file"
+# Names near NAME_MAX: 250 bytes are written; 256 are refused before the solve.
+long=$(printf 'a%.0s' $(seq 246)).obj
+expect 0 "^success" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/$long"
+expect 1 "^error: cannot write .*File name too long" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/a$long$long"
+# An option's value must be one: not another option, not empty.
+expect 1 "^error: option -o needs a value, got the option '--quiet'" -- "$CLI" solve "$S_OBJ" "$S_C" -o --quiet
+expect 1 "^error: option --report needs a value, got an empty one" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/e.obj" --report ''
+
+# --- inputs that are not text, or not what they say ---
+ln -s /dev/zero "$TMP/zero.obj"
+expect 1 "^error: .*zero.obj: byte 0 is a NUL byte: this is not a text file" -- "$CLI" info "$TMP/zero.obj"
+expect 1 "^error: /dev/zero: byte 0 is a NUL byte" -- "$CLI" solve "$S_OBJ" /dev/zero -o "$TMP/z.obj"
+ln -s /dev/urandom "$TMP/random.ply"
+expect 1 "^error: .*random.ply:1: not a PLY file" -- "$CLI" info "$TMP/random.ply"
+bad_mesh upper.obj "mesh has no vertices; ignored lines with unknown keywords: 'F' \(1x\), 'V' \(3x\)" "V 0 0 0\nV 1 0 0\nV 0 1 0\nF 1 2 3\n"
+bad_mesh control.obj ":2: .*'1\\\\x01' is not a number" "v 0 0 0\nv 1\x01 0 0\nv 0 1 0\nf 1 2 3\n"
+bad_mesh twice.obj "face 2 \(repeats face 0\)" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\nf 1 2 3\n"
+printf 'ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n3 1 3 2\n' >"$TMP/under.ply"
+expect 0 "^warning: .*under.ply:15: content after the header's last element ignored" -- "$CLI" info "$TMP/under.ply"
+bad_mesh format2.ply ":3: a second 'format' line" "ply\nformat ascii 1.0\nformat binary_little_endian 1.0\nend_header\n"
+bad_mesh prop2.ply ":5: property 'x' of element 'vertex' is declared twice" "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float x\nend_header\n"
+
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <cfloat>
+#include <climits>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -24,6 +25,7 @@
 namespace fs = std::filesystem;
 using namespace injective_param;
 using Catch::Contains;
+using Catch::EndsWith;
 
 namespace {
 
@@ -484,6 +486,48 @@ TEST_CASE("write_obj replaces an existing file and reports failures without leav
   CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 1);
 
   REQUIRE_THROWS_WITH(write_obj(path, V, F, Eigen::MatrixX2d::Zero(3, 2)), Contains("UV has 3 rows for 4 vertices"));
+}
+
+TEST_CASE("write_text_file keeps a symbolic link a link, to the new content; written_path follows links", "[io]") {
+  TempDir dir;
+  const std::string target = dir.file("target.txt", "old\n");
+  const std::string link = dir.name("link.txt");
+  fs::create_symlink("target.txt", link);
+  write_text_file(link, "new\n");
+  CHECK(fs::is_symlink(link));
+  std::ifstream in(target);
+  std::string line;
+  std::getline(in, line);
+  CHECK(line == "new");
+  CHECK(written_path(link) == fs::weakly_canonical(target).string());
+  // A dangling link: its target is created.
+  const std::string dangling = dir.name("dangling.txt");
+  fs::create_symlink("later.txt", dangling);
+  CHECK(written_path(dangling) == (fs::weakly_canonical(dir.path) / "later.txt").string());
+  write_text_file(dangling, "x\n");
+  CHECK(fs::is_symlink(dangling));
+  CHECK(fs::is_regular_file(dir.name("later.txt")));
+  // No temporary file left behind, whatever the name's length (one of NAME_MAX bytes fits).
+  write_text_file(dir.name(std::string(NAME_MAX - 4, 'n') + ".txt"), "long\n");
+  CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 5);
+  // Names that cannot be written: a loop of links, a name longer than NAME_MAX.
+  fs::create_symlink("loop-b", dir.name("loop-a"));
+  fs::create_symlink("loop-a", dir.name("loop-b"));
+  REQUIRE_THROWS_WITH(written_path(dir.name("loop-a")), Contains("Too many levels of symbolic links"));
+  REQUIRE_THROWS_WITH(write_text_file(dir.name(std::string(NAME_MAX + 1, 'n')), "x"), Contains("File name too long"));
+}
+
+TEST_CASE("readers stop at binary data in text files and at a non-PLY start", "[io]") {
+  TempDir dir;
+  const std::string nul = dir.file("nul.obj", std::string("v 0 0 0\nv 1\0 0 0\n", 17));
+  REQUIRE_THROWS_WITH(read_mesh(nul), Contains(nul + ": byte 11 is a NUL byte: this is not a text file"));
+  const std::string constraints = dir.file("c.txt", std::string("0 0 0\n\0", 7));
+  REQUIRE_THROWS_WITH(read_constraints(constraints, 3), Contains("byte 6 is a NUL byte"));
+  const std::string ply = dir.file("x.ply", std::string("\0\0\0\0\0", 5));
+  REQUIRE_THROWS_WITH(read_mesh(ply), Contains(ply + ":1: not a PLY file"));
+  // A control byte in a token is shown escaped, so that the message is whole.
+  const std::string control = dir.file("control.obj", "v 0 0 0\nv 1\x01 0 0\nv 0 1 0\nf 1 2 3\n");
+  REQUIRE_THROWS_WITH(read_mesh(control), EndsWith("'1\\x01' is not a number"));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -7,6 +7,7 @@
 
 using namespace injective_param;
 using Catch::Contains;
+using Catch::StartsWith;
 
 namespace {
 
@@ -116,6 +117,19 @@ TEST_CASE("analyze_topology counts loops, components and Euler characteristic", 
     const Topology t = analyze_topology(T, 4);
     CHECK(t.num_misoriented_edges == 1);
     CHECK_THAT(t.why_not_disk(), Contains("opposite orientation") && Contains("(0, 1)"));
+  }
+  SECTION("a face given twice, in either orientation, is named") {
+    Eigen::MatrixXi T(4, 3);
+    T << 0, 1, 2, 1, 3, 2, 2, 1, 0, 1, 3, 2;  // face 2 repeats face 0 reversed, face 3 repeats face 1
+    const Topology t = analyze_topology(T, 4);
+    CHECK(t.num_duplicate_faces == 2);
+    CHECK(t.first_duplicate_face[0] == 0);
+    CHECK(t.first_duplicate_face[1] == 2);
+    CHECK_FALSE(t.is_disk());
+    CHECK_THAT(t.why_not_disk(), StartsWith("not a topological disk: 2 face(s) with the same three corners as an "
+                                            "earlier face, first face 2 (repeats face 0)"));
+    T.row(2) << 0, 2, 3;  // no longer a repeat
+    CHECK(analyze_topology(T, 4).num_duplicate_faces == 1);
   }
 }
 

@@ -26,12 +26,23 @@
 //                            write_text_file writes, so a failure leaves no partial file.
 //                            Non-finite V or UV is refused (read_mesh would reject the file).
 //                            Does not check whether `path` is an input file.
-//   write_text_file(path, text)  how write_obj writes: to a temporary file next to `path`,
-//                            renamed over it; but in place through a symbolic link, and into a
-//                            FIFO or character device (/dev/null, /dev/stdout). A FIFO with no
+//   write_text_file(path, text)  how write_obj writes: to a temporary file in the directory of
+//                            written_path(path), renamed over that file (a symbolic link on the
+//                            way stays a link, now to the new content); through the descriptor
+//                            when `path` is what stdout or stderr writes to (/dev/stdout, or the
+//                            file the shell redirected it to: `>>` appends, nothing is truncated);
+//                            in place into a FIFO or character device (/dev/null). A FIFO with no
 //                            reader, a directory or a block device is an InputError.
+//   written_path(path)       the file write_text_file(path) replaces or creates: `path` made
+//                            absolute, its symbolic links followed (a dangling link's target
+//                            too). InputError when that cannot be worked out: a loop of links,
+//                            a name longer than NAME_MAX.
+//   is_standard_output(path, fd)  whether `path` names the file that descriptor `fd` writes to.
 // All readers throw InputError naming the file and the line of the problem ("path:LINE: what";
-// binary PLY names the element and byte offset). Warnings start with the path. None of them
+// binary PLY names the element and byte offset). A NUL byte in a text file (OBJ, OFF, constraints)
+// and a .ply that does not start with "ply" are refused as soon as they are read, so that an
+// endless stream given as a file (/dev/zero) stops there. Data after what the OFF or PLY header
+// announces is ignored with a warning. Warnings start with the path. None of them
 // judge topology: build_mesh / validate_disk_mesh (mesh.hpp) do that.
 #pragma once
 
@@ -62,5 +73,9 @@ void write_obj(const std::string& path, const Eigen::MatrixXd& V, const Eigen::M
                const Eigen::MatrixX2d& UV);
 
 void write_text_file(const std::string& path, const std::string& text);
+
+std::string written_path(const std::string& path);
+
+bool is_standard_output(const std::string& path, int fd);
 
 }  // namespace injective_param

@@ -74,9 +74,11 @@ struct Topology {
   int first_misoriented_edge[2] = {-1, -1};
   int num_nonmanifold_vertices = 0;  // vertices whose faces form more than one fan
   int first_nonmanifold_vertex = -1;
+  int num_duplicate_faces = 0;     // faces with the same three corners as an earlier face
+  int first_duplicate_face[2] = {-1, -1};  // (earlier face, the face repeating it)
   std::vector<std::vector<int>> boundary_loops;  // each in face orientation (CCW for a CCW mesh)
   bool is_disk() const {
-    return num_nonmanifold_edges == 0 && num_misoriented_edges == 0 &&
+    return num_duplicate_faces == 0 && num_nonmanifold_edges == 0 && num_misoriented_edges == 0 &&
            num_nonmanifold_vertices == 0 && num_components == 1 &&
            num_boundary_loops == 1 && euler_characteristic == 1;
   }

@@ -125,13 +125,20 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
                 const std::vector<std::string>& flags, const std::map<std::string, std::string>& aliases = {}) {
   Args args;
   for (int i = first; i < argc; ++i) {
-    std::string a = argv[i];
-    if (aliases.count(a)) a = aliases.at(a);
+    const std::string typed = argv[i];  // for messages: "-o", not its long name
+    const std::string a = aliases.count(typed) ? aliases.at(typed) : typed;
     if (a.size() > 1 && a[0] == '-') {
       if (std::find(with_value.begin(), with_value.end(), a) != with_value.end()) {
-        if (i + 1 >= argc) throw UsageError("option " + a + " needs a value");
+        if (i + 1 >= argc) throw UsageError("option " + typed + " needs a value");
         if (args.values.count(a)) throw UsageError("option " + a + " is given twice");
-        args.values[a] = argv[++i];
+        const std::string value = argv[++i];
+        // "-o --quiet" is a forgotten value, not a file named --quiet; "" is no file at all.
+        const bool is_option = aliases.count(value) ||
+                               std::find(with_value.begin(), with_value.end(), value) != with_value.end() ||
+                               std::find(flags.begin(), flags.end(), value) != flags.end();
+        if (is_option) throw UsageError("option " + typed + " needs a value, got the option '" + value + "'");
+        if (value.empty()) throw UsageError("option " + typed + " needs a value, got an empty one");
+        args.values[a] = value;
       } else if (std::find(flags.begin(), flags.end(), a) != flags.end()) {
         args.flags.push_back(a);
       } else {
@@ -187,20 +194,18 @@ ip::ConstraintMap load_constraints(const std::string& path, const ip::MeshData& 
   return constraints;
 }
 
-// Where writing `p` lands: the file it names once links are followed (by hand, so that a link
-// to a file not yet written resolves too). Empty when that cannot be worked out.
+// Where writing `p` lands (ip::written_path); empty when that cannot be worked out.
 fs::path landing(const std::string& p) {
-  std::error_code ec;
-  fs::path x = fs::absolute(p, ec);
-  if (ec) return {};
-  for (int hops = 0; hops < 40 && fs::is_symlink(fs::symlink_status(x, ec)); ++hops) {
-    const fs::path to = fs::read_symlink(x, ec);
-    if (ec) return {};
-    x = to.is_absolute() ? to : x.parent_path() / to;
+  try {
+    return ip::written_path(p);
+  } catch (const ip::InputError&) {
+    return {};
   }
-  const fs::path canonical = fs::weakly_canonical(x, ec);
-  return ec ? fs::path{} : canonical;
 }
+
+// Whether `path` is what stdout writes to (/dev/stdout, or a file stdout is redirected to): the
+// summary then goes to stderr, not into that output.
+bool is_stdout(const std::string& path) { return ip::is_standard_output(path, STDOUT_FILENO); }
 
 // Whether two paths name one file, existing or not ("out.obj", "./out.obj", a link to it). By
 // device and inode when both exist: std::filesystem::equivalent says no for FIFOs.
@@ -215,15 +220,22 @@ bool same_file(const std::string& a, const std::string& b) {
 // Whether `output` can be written, tried before any work: an existing file must be writable,
 // and where a new one (or write_text_file's temporary) goes, a file must be creatable.
 std::string why_not_writable(const std::string& output) {
+  if (is_stdout(output) || ip::is_standard_output(output, STDERR_FILENO)) return "";  // through the descriptor
   struct stat st {};
   const bool exists = ::stat(output.c_str(), &st) == 0;
   if (exists && S_ISDIR(st.st_mode)) return "it is a directory";
   if (exists && ::access(output.c_str(), W_OK) != 0) return std::strerror(errno);
   if (exists && !S_ISREG(st.st_mode)) return "";  // a device or FIFO is written in place
-  const fs::path target = landing(output);
-  if (target.empty()) return "its directory cannot be resolved";
+  fs::path target;
+  try {
+    target = ip::written_path(output);
+  } catch (const ip::InputError& e) {
+    throw UsageError(e.what());  // "cannot write 'OUTPUT': why"
+  }
   const fs::path directory = target.parent_path();
   std::error_code ec;
+  if (fs::exists(directory, ec) && !fs::is_directory(directory, ec))
+    return "'" + directory.string() + "' is not a directory";
   if (!fs::is_directory(directory, ec)) return "directory '" + directory.string() + "' does not exist";
   const std::string probe = (directory / (".injective-param-probe-" + std::to_string(::getpid()))).string();
   const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
@@ -322,13 +334,16 @@ int cmd_solve(int argc, char** argv) {
   if (!report.empty()) ip::write_text_file(report, ip::to_json(result));
   if (!svg.empty()) ip::write_svg(svg, mesh.F, result.uv, constraints);
   if (!args.has("--quiet")) {
-    std::cout << (result.success ? "success" : "FAILED") << ": " << result.message << "\n";
-    std::printf("%.3f s; SD energy %.6g (unconstrained %.6g); %d flips after moving the constraints, %d remesh round(s)\n",
-                result.seconds, result.energy, result.initial_energy, result.flips_after_move, result.remesh_rounds);
-    std::cout << "wrote " << output;
+    std::ostream& summary = std::any_of(outputs.begin(), outputs.end(), is_stdout) ? std::cerr : std::cout;
+    char figures[256];
+    std::snprintf(figures, sizeof figures,
+                  "%.3f s; SD energy %.6g (unconstrained %.6g); %d flips after moving the constraints, %d remesh round(s)",
+                  result.seconds, result.energy, result.initial_energy, result.flips_after_move, result.remesh_rounds);
+    summary << (result.success ? "success" : "FAILED") << ": " << result.message << "\n" << figures << "\n";
+    summary << "wrote " << output;
     for (const auto& extra : {report, svg})
-      if (!extra.empty()) std::cout << ", " << extra;
-    std::cout << "\n";
+      if (!extra.empty()) summary << ", " << extra;
+    summary << "\n";
   }
   return result.success ? kExitSuccess : kExitNotCertified;
 }
@@ -379,7 +394,7 @@ int cmd_tutte(int argc, char** argv) {
   const Eigen::MatrixX2d UV = ip::tutte_embedding(data.V, data.F, options);
   const ip::Certificate certificate = ip::verify(data.V, data.F, UV, {});
   ip::write_obj(output, data.V, data.F, UV);
-  std::cout << "wrote " << output << "\n" << certificate.summary() << "\n";
+  (is_stdout(output) ? std::cerr : std::cout) << "wrote " << output << "\n" << certificate.summary() << "\n";
   return certificate.success() ? kExitSuccess : kExitNotCertified;
 }
 
@@ -439,6 +454,9 @@ int cmd_check(int argc, char** argv) {
 int main(int argc, char** argv) {
   // A reader that goes away (`... --report /dev/stdout | head`) is a write error with a message.
   std::signal(SIGPIPE, SIG_IGN);
+  // Likewise a file-size limit (ulimit -f): EFBIG and a message, not death by SIGXFSZ with a
+  // temporary file left behind.
+  std::signal(SIGXFSZ, SIG_IGN);
   // Every SCAF iteration allocates its Hessian, triplets and Cholesky factor anew, hundreds of MB
   // on large meshes. glibc gives blocks above 32 MB their own mapping and unmaps them when freed,
   // so each iteration page-faults its memory in again: at 72k vertices that was a third of the
