@@ -124,6 +124,23 @@ TEST_CASE("verify certifies a planar grid", "[verify]") {
   CHECK(c.summary().rfind("injective; 0 flipped, 0 degenerate, 0 boundary intersections", 0) == 0);
 }
 
+TEST_CASE("verify: an energy beyond double is +inf, not NaN, and the layout still certified", "[verify]") {
+  Grid3 g;
+  // Sheared, so that det J = ad - bc of Jacobian entries about 1e300 is inf - inf.
+  Eigen::Matrix2d shear;
+  shear << 1, 0.5, 0.5, 1;
+  const Eigen::MatrixX2d huge = 1e300 * g.UV * shear;
+  const Certificate c = verify(g.V, g.F, huge, {});
+  CHECK(c.injective);
+  CHECK(c.has_energy);
+  CHECK(c.sd_energy == std::numeric_limits<double>::infinity());
+  CHECK_THAT(c.summary(), Contains("SD energy inf"));
+  // A non-finite input is another matter: no energy to speak of.
+  Eigen::MatrixX2d UV = g.UV;
+  UV(4, 0) = std::numeric_limits<double>::quiet_NaN();
+  CHECK(std::isnan(verify(g.V, g.F, UV, {}).sd_energy));
+}
+
 TEST_CASE("verify counts a triangle flipped by moving a vertex across an edge", "[verify]") {
   Grid3 g;
   g.UV.row(4) << 1.75, 0.5;  // beyond edge (1, 5), the line x - y = 1: only face 3 = (1, 5, 4) flips

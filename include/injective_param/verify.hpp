@@ -55,7 +55,7 @@ struct Certificate {
   bool constraints_satisfied = true;            // relative residual <= tolerance
 
   double sd_energy = 0;   // area-weighted mean of |J|^2 + |J^-1|^2 (4 = isometry); NaN without V,
-                          // +inf when a face is degenerate in UV
+                          // +inf when a face is degenerate in UV or the energy overflows double
   bool has_energy = false;
 
   bool success() const { return injective && constraints_satisfied; }
