@@ -53,6 +53,8 @@ expect 2 '"flipped": ?[1-9]' -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraint
 expect 0 "disk: yes" -- "$CLI" info "$EX/saddle.obj"
 expect 0 "usage: injective-param" -- "$CLI" --help
 for c in info tutte check; do expect 0 "usage: injective-param $c" -- "$CLI" $c --help; done
+for c in solve info tutte check; do expect 0 "usage: injective-param $c" -- "$CLI" help $c; done
+expect 1 "^error: help takes one command name" -- "$CLI" help frobnicate
 expect 0 "wrote" -- "$CLI" tutte "$EX/wavy_disk.ply" -o "$TMP/wavy.obj"
 expect 0 "^injective" -- "$CLI" check "$EX/wavy_disk.ply" "$EX/no_constraints.txt" "$TMP/wavy.obj"
 cp "$DATA/grid.obj" "$TMP/input.obj"

@@ -52,7 +52,8 @@ const char* kMainHelp =
     "  tutte MESH -o OUT.obj                  Tutte embedding (injective, no constraints)\n"
     "  check MESH CONSTRAINTS RESULT.obj      exact certificate of a layout\n"
     "\n"
-    "Run 'injective-param <command> --help' for a command's options.\n"
+    "Run 'injective-param <command> --help' (or 'injective-param help <command>') for a command's\n"
+    "options.\n"
     "Exit codes: 0 success, 1 bad input (or out of memory), 2 layout not certified, 3 internal error.\n"
     "'injective-param --version' prints the version.\n";
 
@@ -480,7 +481,19 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
   const std::string command = argv[1];
-  if (command == "--help" || command == "-h" || command == "help") return std::cout << kMainHelp, kExitSuccess;
+  if (command == "--help" || command == "-h" || command == "help") {
+    // `help solve` is `solve --help`.
+    if (command == "help" && argc == 3 && commands.count(argv[2])) {
+      char help_flag[] = "--help";
+      char* args[] = {argv[0], argv[2], help_flag, nullptr};
+      return commands.at(argv[2])(3, args);
+    }
+    if (argc > 2) {
+      std::cerr << "error: help takes one command name (solve, info, tutte or check)\n\n" << kMainHelp;
+      return kExitBadInput;
+    }
+    return std::cout << kMainHelp, kExitSuccess;
+  }
   if (command == "--version") return std::cout << "injective-param 0.1.0\n", kExitSuccess;
   const auto it = commands.find(command);
   if (it == commands.end()) {
