@@ -1354,6 +1354,8 @@ void write_text_file(const std::string& path, const std::string& content) {
 // Public interface
 
 MeshData read_mesh(const std::string& path, const ReadOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) fail("cannot open '" + path + "'", "is a directory");
   const std::string extension = lowercase(std::filesystem::path(path).extension().string());
   if (extension != ".obj" && extension != ".off" && extension != ".ply")
     fail(path, "unsupported mesh format " + in_quotes(extension.empty() ? "(no extension)" : extension) +

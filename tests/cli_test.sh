@@ -51,6 +51,11 @@ expect 2 '"flipped": ?[1-9]' -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraint
 
 # --- info, tutte, help ---
 expect 0 "disk: yes" -- "$CLI" info "$EX/saddle.obj"
+expect 0 "usable by solve: yes" -- "$CLI" info "$EX/saddle.obj"
+mkdir "$TMP/folder"
+expect 1 "^error: cannot open '.*folder': is a directory" -- "$CLI" info "$TMP/folder"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nf 1 2 3\nf 1 4 2\n' >"$TMP/flat.obj"
+expect 0 "usable by solve: no — .*zero 3D area" -- "$CLI" info "$TMP/flat.obj"
 expect 0 "usage: injective-param" -- "$CLI" --help
 for c in info tutte check; do expect 0 "usage: injective-param $c" -- "$CLI" $c --help; done
 for c in solve info tutte check; do expect 0 "usage: injective-param $c" -- "$CLI" help $c; done

@@ -87,7 +87,8 @@ const char* kInfoHelp =
     "usage: injective-param info MESH\n"
     "\n"
     "Prints vertex, face and edge counts, boundary loops, Euler characteristic and connected\n"
-    "components of MESH (OBJ, OFF or PLY), and whether it is a topological disk (and why not).\n"
+    "components of MESH (OBJ, OFF or PLY), whether it is a topological disk (and why not), and\n"
+    "whether solve and tutte accept it (and why not: a face of zero area, coordinates out of range).\n"
     "Exit 0 when MESH was read, a disk or not; 1 when it cannot be read or for bad usage (or\n"
     "out of memory), 3 for an internal error.\n";
 
@@ -370,8 +371,19 @@ int cmd_info(int argc, char** argv) {
     std::cout << ")";
   }
   std::cout << "\nEuler characteristic: " << t.euler_characteristic << "\n";
-  if (t.is_disk()) std::cout << "disk: yes\n";
-  else std::cout << "disk: no — " << t.why_not_disk() << "\n";
+  if (!t.is_disk()) {
+    std::cout << "disk: no — " << t.why_not_disk() << "\n";
+    return kExitSuccess;
+  }
+  std::cout << "disk: yes\n";
+  // A disk that solve and tutte still refuse (a face of zero area, coordinates out of range)
+  // says so here rather than at the first solve.
+  try {
+    ip::validate_disk_mesh(data.V, data.F);
+    std::cout << "usable by solve: yes\n";
+  } catch (const ip::InputError& e) {
+    std::cout << "usable by solve: no — " << e.what() << "\n";
+  }
   return kExitSuccess;
 }
 
