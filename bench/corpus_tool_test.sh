@@ -8,44 +8,31 @@ SRC=$2
 DISK=$SRC/tests/data/grid.obj
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
-passed=0
-failed=0
+source "$SRC/tests/expect.sh"
 
-# expect CODE PATTERN -- command...: exit code CODE, combined output matching PATTERN, no OUT file.
-expect() {
-  local code=$1 pattern=$2
-  shift 3
-  local out rc
-  out=$(timeout 60 "$@" 2>&1)
-  rc=$?
-  if [ "$rc" -eq "$code" ] && grep -qE -- "$pattern" <<<"$out" && [ ! -e "$TMP/out" ]; then
-    passed=$((passed + 1))
-  else
-    failed=$((failed + 1))
-    echo "FAIL: $* -> exit $rc (want $code), output:"
-    sed 's/^/    /' <<<"$out"
-    echo "    (wanted pattern: $pattern; output file left: $([ -e "$TMP/out" ] && echo yes || echo no))"
-  fi
+# Each call must also leave no output file.
+expect_no_output() {
+  expect "$@"
+  if [ -e "$TMP/out" ]; then ko "output file left by: ${*:4}"; fi
   rm -f "$TMP/out"
 }
 
-expect 1 '^usage: ip-corpus patch' -- "$TOOL"
-expect 1 '^usage: ip-corpus patch' -- "$TOOL" patch "$DISK" 0 10
-expect 1 '^usage: ip-corpus patch' -- "$TOOL" frobnicate "$DISK" "$TMP/out"
-expect 1 "^error: cannot open '$SRC/tests/data/missing.obj'" -- "$TOOL" cut "$SRC/tests/data/missing.obj" "$TMP/out"
-expect 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got 'abc'" -- "$TOOL" patch "$DISK" abc 10 "$TMP/out"
-expect 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got '-1'" -- "$TOOL" patch "$DISK" -1 10 "$TMP/out"
-expect 1 "^error: FACES must be a whole number in \[1, [0-9]+\], got '12abc'" -- "$TOOL" patch "$DISK" 0 12abc "$TMP/out"
-expect 1 "^error: FACES must be in \[1, [0-9]+\]" -- "$TOOL" patch "$DISK" 0 100000 "$TMP/out"
-expect 1 "^error: SEED is the seed face's index" -- "$TOOL" patch "$DISK" 100000 5 "$TMP/out"
-expect 1 "^error: LEVELS must be a whole number in \[0, 8\], got '-1'" -- "$TOOL" subdivide "$DISK" -1 "$TMP/out"
-expect 1 "^error: LEVELS must be a whole number in \[0, 8\], got '2.5'" -- "$TOOL" subdivide "$DISK" 2.5 "$TMP/out"
-expect 1 "is not a closed genus-0 surface" -- "$TOOL" cut "$DISK" "$TMP/out"
-"$TOOL" reference "$DISK" "$TMP/ref.obj" >/dev/null || { echo "FAIL: reference of $DISK"; failed=$((failed + 1)); }
-expect 1 "^error: unknown regime 'wobble'" -- "$TOOL" constraints "$DISK" "$TMP/ref.obj" wobble 1 "$TMP/out"
-expect 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got '-3'" -- "$TOOL" constraints "$DISK" "$TMP/ref.obj" perturb -3 "$TMP/out"
-"$TOOL" reference "$SRC/examples/data/saddle.obj" "$TMP/other.obj" >/dev/null || { echo "FAIL: reference of saddle.obj"; failed=$((failed + 1)); }
-expect 1 "^error: $TMP/other.obj is not a layout of $DISK" -- "$TOOL" constraints "$DISK" "$TMP/other.obj" perturb 1 "$TMP/out"
+expect_no_output 1 '^usage: ip-corpus patch' -- "$TOOL"
+expect_no_output 1 '^usage: ip-corpus patch' -- "$TOOL" patch "$DISK" 0 10
+expect_no_output 1 '^usage: ip-corpus patch' -- "$TOOL" frobnicate "$DISK" "$TMP/out"
+expect_no_output 1 "^error: cannot open '$SRC/tests/data/missing.obj'" -- "$TOOL" cut "$SRC/tests/data/missing.obj" "$TMP/out"
+expect_no_output 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got 'abc'" -- "$TOOL" patch "$DISK" abc 10 "$TMP/out"
+expect_no_output 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got '-1'" -- "$TOOL" patch "$DISK" -1 10 "$TMP/out"
+expect_no_output 1 "^error: FACES must be a whole number in \[1, [0-9]+\], got '12abc'" -- "$TOOL" patch "$DISK" 0 12abc "$TMP/out"
+expect_no_output 1 "^error: FACES must be in \[1, [0-9]+\]" -- "$TOOL" patch "$DISK" 0 100000 "$TMP/out"
+expect_no_output 1 "^error: SEED is the seed face's index" -- "$TOOL" patch "$DISK" 100000 5 "$TMP/out"
+expect_no_output 1 "^error: LEVELS must be a whole number in \[0, 8\], got '-1'" -- "$TOOL" subdivide "$DISK" -1 "$TMP/out"
+expect_no_output 1 "^error: LEVELS must be a whole number in \[0, 8\], got '2.5'" -- "$TOOL" subdivide "$DISK" 2.5 "$TMP/out"
+expect_no_output 1 "is not a closed genus-0 surface" -- "$TOOL" cut "$DISK" "$TMP/out"
+"$TOOL" reference "$DISK" "$TMP/ref.obj" >/dev/null || ko "reference of $DISK"
+expect_no_output 1 "^error: unknown regime 'wobble'" -- "$TOOL" constraints "$DISK" "$TMP/ref.obj" wobble 1 "$TMP/out"
+expect_no_output 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got '-3'" -- "$TOOL" constraints "$DISK" "$TMP/ref.obj" perturb -3 "$TMP/out"
+"$TOOL" reference "$SRC/examples/data/saddle.obj" "$TMP/other.obj" >/dev/null || ko "reference of saddle.obj"
+expect_no_output 1 "^error: $TMP/other.obj is not a layout of $DISK" -- "$TOOL" constraints "$DISK" "$TMP/other.obj" perturb 1 "$TMP/out"
 
-echo "corpus_tool_test: $passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary corpus_tool_test

@@ -9,25 +9,8 @@ DATA=$SRC/tests/data
 EX=$SRC/examples/data
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
-passed=0
-failed=0
+source "$SRC/tests/expect.sh"
 
-# expect CODE PATTERN -- command...: exit code CODE and combined output matching PATTERN.
-expect() {
-  local code=$1 pattern=$2
-  shift 3
-  local out rc
-  out=$(timeout 60 "$@" 2>&1)
-  rc=$?
-  if [ "$rc" -eq "$code" ] && grep -qE -- "$pattern" <<<"$out"; then
-    passed=$((passed + 1))
-  else
-    failed=$((failed + 1))
-    echo "FAIL: $* -> exit $rc (want $code), output:"
-    sed 's/^/    /' <<<"$out"
-    echo "    (wanted pattern: $pattern)"
-  fi
-}
 # bad NAME PATTERN FILE-CONTENT: `info` on a file with that content must be an input error.
 bad_mesh() {
   local name=$1 pattern=$2
@@ -64,7 +47,7 @@ expect 0 "wrote" -- "$CLI" tutte "$EX/wavy_disk.ply" -o "$TMP/wavy.obj"
 expect 0 "^injective" -- "$CLI" check "$EX/wavy_disk.ply" "$EX/no_constraints.txt" "$TMP/wavy.obj"
 cp "$DATA/grid.obj" "$TMP/input.obj"
 expect 1 "^error: .*is the input file" -- "$CLI" tutte "$TMP/input.obj" -o "$TMP/input.obj"
-cmp -s "$DATA/grid.obj" "$TMP/input.obj" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: input overwritten"; }
+cmp -s "$DATA/grid.obj" "$TMP/input.obj" && ok || ko "input overwritten"
 
 # --- solve ---
 expect 0 "^success: certified" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/s.obj" --report "$TMP/s.json" --svg "$TMP/s.svg"
@@ -75,8 +58,8 @@ expect 0 "^usage: injective-param solve" -- "$CLI" solve --help
 # Same bits whatever the thread count: CHOLMOD's OpenMP loops capped to one thread, then not.
 OMP_THREAD_LIMIT=1 OMP_NUM_THREADS=1 "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/t1.obj" --quiet >/dev/null 2>&1
 OMP_NUM_THREADS=4 "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/t4.obj" --quiet >/dev/null 2>&1
-cmp -s "$TMP/t1.obj" "$TMP/s.obj" && cmp -s "$TMP/t4.obj" "$TMP/s.obj" && passed=$((passed + 1)) ||
-  { failed=$((failed + 1)); echo "FAIL: solve gives other bits with another thread count"; }
+cmp -s "$TMP/t1.obj" "$TMP/s.obj" && cmp -s "$TMP/t4.obj" "$TMP/s.obj" && ok ||
+  ko "solve gives other bits with another thread count"
 # The same on a mesh whose factorizations are supernodal (BLAS and CHOLMOD's OpenMP loops; the
 # saddle's are simplicial): a 100×100 grid, 10k vertices, three constraints.
 python3 - "$TMP" <<'PY'
@@ -96,8 +79,8 @@ with open(sys.argv[1] + "/big.constraints", "w") as f:
 PY
 OMP_THREAD_LIMIT=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$CLI" solve "$TMP/big.obj" "$TMP/big.constraints" -o "$TMP/b1.obj" --quiet >/dev/null 2>&1
 expect 0 "^success: certified" -- env OMP_NUM_THREADS=4 OPENBLAS_NUM_THREADS=4 "$CLI" solve "$TMP/big.obj" "$TMP/big.constraints" -o "$TMP/b4.obj"
-cmp -s "$TMP/b1.obj" "$TMP/b4.obj" && passed=$((passed + 1)) ||
-  { failed=$((failed + 1)); echo "FAIL: solve gives other bits with another thread count (supernodal)"; }
+cmp -s "$TMP/b1.obj" "$TMP/b4.obj" && ok ||
+  ko "solve gives other bits with another thread count (supernodal)"
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
 # solve refuses targets too close for double precision, naming the file; check verifies them.
 printf '0 1 1\n38 1.0000000000000002 1\n' >"$TMP/ulp.txt"
@@ -133,14 +116,14 @@ PY
 # before the solve, not after it; a repeated option is an error, not "the last one wins".
 expect 1 "^error: .*same file, given for two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/./a.obj"
 expect 1 "^error: cannot write .*nodir/r.json.*does not exist" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/r.obj" --report "$TMP/nodir/r.json"
-[ ! -e "$TMP/r.obj" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: r.obj written before a refused output"; }
+[ ! -e "$TMP/r.obj" ] && ok || ko "r.obj written before a refused output"
 expect 1 "^error: cannot write .*is a directory" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP"
 expect 1 "^error: option --output is given twice" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/x1.obj" -o "$TMP/x2.obj"
 # An output that is a link is written through it; one that is no regular file (a FIFO here,
 # /dev/null for root) is written into, not replaced.
 ln -s "$TMP/linked.obj" "$TMP/link.obj"
 expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/link.obj"
-[ -L "$TMP/link.obj" ] && [ -s "$TMP/linked.obj" ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: symbolic link replaced"; }
+[ -L "$TMP/link.obj" ] && [ -s "$TMP/linked.obj" ] && ok || ko "symbolic link replaced"
 # The shell holds the FIFO open for reading (fd 3) before the write, so there is no race; the
 # grid's OBJ fits in the pipe's buffer, then 2 s of reading collects it.
 mkfifo "$TMP/fifo"
@@ -148,16 +131,16 @@ exec 3<>"$TMP/fifo"
 expect 0 "wrote" -- "$CLI" tutte "$DATA/grid.obj" -o "$TMP/fifo"
 timeout 2 cat <&3 >"$TMP/from_fifo"
 exec 3>&-
-[ -p "$TMP/fifo" ] && grep -q '^vt ' "$TMP/from_fifo" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: FIFO replaced or not written"; }
+[ -p "$TMP/fifo" ] && grep -q '^vt ' "$TMP/from_fifo" && ok || ko "FIFO replaced or not written"
 expect 1 "^error: cannot write .*fifo.*no process reads" -- "$CLI" tutte "$DATA/grid.obj" -o "$TMP/fifo"
 expect 0 '"success": true' -- bash -c "'$CLI' solve '$EX/saddle.obj' '$EX/saddle.constraints' -o '$TMP/p.obj' --report /dev/stdout --quiet | cat"
 expect 0 "wrote" -- "$CLI" tutte "$EX/saddle.obj" -o /dev/null
-[ -c /dev/null ] && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: /dev/null replaced"; }
+[ -c /dev/null ] && ok || ko "/dev/null replaced"
 # A file written over keeps its mode (the new one is renamed into place).
 printf 'old\n' >"$TMP/private.obj"
 chmod 600 "$TMP/private.obj"
 expect 0 "wrote" -- "$CLI" tutte "$DATA/grid.obj" -o "$TMP/private.obj"
-[ "$(stat -c %a "$TMP/private.obj")" = 600 ] && grep -q '^vt ' "$TMP/private.obj" && passed=$((passed + 1)) || { failed=$((failed + 1)); echo "FAIL: mode of a rewritten file changed"; }
+[ "$(stat -c %a "$TMP/private.obj")" = 600 ] && grep -q '^vt ' "$TMP/private.obj" && ok || ko "mode of a rewritten file changed"
 # A link to a file not written yet is the file it names, for the two-outputs check too.
 ln -s "$TMP/target.obj" "$TMP/dangling.json"
 expect 1 "^error: .*same file, given for two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/target.obj" --report "$TMP/dangling.json"
@@ -223,8 +206,6 @@ head -n -1 "$DATA/grid_valid.obj" >"$TMP/fewer.obj"
 expect 1 "^error: .*faces differ" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/fewer.obj"
 
 # --- outputs through descriptors, links and limits ---
-ok() { passed=$((passed + 1)); }
-ko() { failed=$((failed + 1)); echo "FAIL: $1"; }
 S_OBJ=$EX/saddle.obj
 S_C=$EX/saddle.constraints
 # -o /dev/stdout into a file: the OBJ alone (the summary goes to stderr), and check certifies it.
@@ -268,5 +249,4 @@ expect 0 "^warning: .*under.ply:15: content after the header's last element igno
 bad_mesh format2.ply ":3: a second 'format' line" "ply\nformat ascii 1.0\nformat binary_little_endian 1.0\nend_header\n"
 bad_mesh prop2.ply ":5: property 'x' of element 'vertex' is declared twice" "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float x\nend_header\n"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+summary cli_test
