@@ -24,6 +24,7 @@
 #include <utility>
 
 #include <fcntl.h>
+#include <poll.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -157,8 +158,35 @@ void require_coordinates(const std::vector<std::string_view>& tokens, size_t cou
 
 // What read_file checks as it reads, so that an endless stream given as a file (/dev/zero,
 // /dev/urandom) stops within its first bytes instead of filling the memory: a text format has no
-// NUL byte, and a PLY file starts with the line "ply".
+// NUL byte, and a PLY file starts with the line "ply" (after a UTF-8 byte order mark, if any).
 enum class FileKind { text, ply };
+
+class ReadCheck {
+ public:
+  ReadCheck(const std::string& path, FileKind kind) : path_(path), kind_(kind) {}
+  // The next `n` bytes of the file, which follow the `offset` bytes checked so far.
+  void operator()(const char* data, std::size_t n, std::size_t offset) {
+    if (kind_ == FileKind::text) {
+      const char* nul = static_cast<const char*>(std::memchr(data, '\0', n));
+      const char* end = nul ? nul : data + n;
+      lines_ += std::count(data, end, '\n');
+      if (nul)
+        fail(at_line(path_, static_cast<int>(std::min<long long>(lines_ + 1, INT_MAX))),
+             "byte " + std::to_string(offset + static_cast<std::size_t>(nul - data)) +
+                 " is a NUL byte: this is not a text file");
+    } else if (offset == 0) {
+      std::string_view start(data, n);
+      if (start.substr(0, 3) == "\xEF\xBB\xBF") start.remove_prefix(3);
+      if (start.size() >= 4 && start.substr(0, 4) != "ply\n" && start.substr(0, 4) != "ply\r")
+        fail(at_line(path_, 1), "not a PLY file (the first line must be 'ply')");
+    }
+  }
+
+ private:
+  const std::string& path_;
+  FileKind kind_;
+  long long lines_ = 0;  // newlines before the bytes to check
+};
 
 std::string read_file(const std::string& path, FileKind kind) {
   const std::string cannot_open = "cannot open '" + path + "'";
@@ -170,44 +198,50 @@ std::string read_file(const std::string& path, FileKind kind) {
     std::FILE* file;
     ~Closer() { std::fclose(file); }
   } closer{file};
+  ReadCheck check(path, kind);
+  constexpr std::size_t chunk = std::size_t{1} << 24;
   std::string content;
-  std::size_t have = 0, checked = 0;  // bytes read, bytes checked
-  auto check = [&] {
-    if (kind == FileKind::text) {
-      const void* nul = std::memchr(content.data() + checked, '\0', have - checked);
-      if (nul)
-        fail(path, "byte " + std::to_string(static_cast<const char*>(nul) - content.data()) +
-                       " is a NUL byte: this is not a text file");
-    } else if (checked < 4 && have >= 4 && content.compare(0, 4, "ply\n") != 0 &&
-               content.compare(0, 4, "ply\r") != 0) {
-      fail(at_line(path, 1), "not a PLY file (the first line must be 'ply')");
-    }
-    checked = have;
-  };
+  std::size_t have = 0;
   try {
-    // Straight into the string, sized from the file system and grown for a file whose size is
-    // unknown (a pipe, a device) or that grew meanwhile; checked a chunk at a time.
-    constexpr std::size_t chunk = std::size_t{1} << 24;
+    // A file of known size goes straight into the string: its first chunk, checked before the
+    // rest is allocated (a 1 TB sparse file of zeros stops there), then the rest at once.
     std::error_code size_error;
     const auto size = std::filesystem::file_size(path, size_error);
-    content.resize(size_error || size == 0 ? chunk : static_cast<std::size_t>(size));
-    for (;;) {
-      std::size_t got = 0;
-      if (have < content.size()) {
-        got = std::fread(content.data() + have, 1, std::min(chunk, content.size() - have), file);
-      } else {  // full: grow only if there is more (a file read to its known size mostly is not)
-        char probe[1 << 12];
-        got = std::fread(probe, 1, sizeof probe, file);
-        if (got > 0) {
-          content.resize(content.size() + std::max(chunk, content.size() / 2));
-          std::memcpy(content.data() + have, probe, got);
-        }
+    if (!size_error && size > 0) {
+      content.resize(std::min<std::size_t>(size, chunk));
+      have = std::fread(content.data(), 1, content.size(), file);
+      check(content.data(), have, 0);
+      if (have == content.size() && size > have) {
+        content.resize(size);
+        const std::size_t got = std::fread(content.data() + have, 1, size - have, file);
+        check(content.data() + have, got, have);
+        have += got;
       }
-      if (got == 0) break;
-      have += got;
-      check();
+      content.resize(have);
     }
-    content.resize(have);
+    // What follows (all of a pipe or a device, or what a file gained meanwhile) comes in blocks,
+    // joined once at the end: about twice its size at the peak, not three times.
+    std::vector<std::string> blocks;
+    std::size_t more = 0;
+    for (;;) {
+      char probe[1 << 12];  // most files end here: no block allocated to find that out
+      std::size_t got = std::fread(probe, 1, sizeof probe, file);
+      if (got == 0) break;
+      std::string block(probe, got);
+      if (got == sizeof probe) {
+        block.resize(chunk);
+        got += std::fread(block.data() + got, 1, chunk - got, file);
+        block.resize(got);
+      }
+      check(block.data(), got, have + more);
+      more += got;
+      blocks.push_back(std::move(block));
+    }
+    if (more > 0) {
+      content.reserve(have + more);
+      for (const std::string& block : blocks) content += block;
+      have += more;
+    }
   } catch (const std::bad_alloc&) {
     fail(path, "too large to read into memory (" + std::to_string(have) + " bytes read)");
   }
@@ -396,14 +430,12 @@ class ObjReader {
       if (!tokens.empty()) parse_line(tokens, at_line(path_, lines.line_number()));
     }
     if (unknown_keywords_.empty()) return assemble();
-    // A file of lines that are not OBJ ("V 0 0 0", a PLY named .obj) has no vertices: the lines
-    // ignored say why.
-    MeshData data;
-    try {
-      data = assemble();
-    } catch (const InputError& e) {
-      throw InputError(std::string(e.what()) + "; " + unknown_keywords());
-    }
+    // A file of lines that are not OBJ ("V 0 0 0", a PLY named .obj) has no vertices or no
+    // faces: the lines ignored say why.
+    if (builder_.num_vertices() == 0 || polygons_.empty())
+      fail(path_, std::string(builder_.num_vertices() == 0 ? "mesh has no vertices" : "mesh has no faces") + "; " +
+                      unknown_keywords());
+    MeshData data = assemble();
     data.warnings.push_back(path_ + ": " + unknown_keywords());
     return data;
   }
@@ -1222,6 +1254,11 @@ int write_all(int fd, const std::string& content) {
   while (done < content.size()) {
     const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
     if (n < 0 && errno == EINTR) continue;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) {  // a non-blocking descriptor we were given
+      pollfd ready{fd, POLLOUT, 0};
+      ::poll(&ready, 1, -1);
+      continue;
+    }
     if (n <= 0) return n < 0 ? errno : EIO;
     done += static_cast<std::size_t>(n);
   }
@@ -1294,59 +1331,111 @@ std::string written_path(const std::string& path) {
     x = to.is_absolute() ? to : x.parent_path() / to;
   }
   if (x.filename().string().size() > NAME_MAX) fail(cannot_write, std::strerror(ENAMETOOLONG));
+  // weakly_canonical takes "missing/.." as nothing; the kernel cannot pass a missing directory.
+  fs::path existing = x, rest;
+  while (!fs::exists(existing, ec) && existing.has_relative_path())
+    rest = existing.filename() / rest, existing = existing.parent_path();
+  for (const fs::path& part : rest)
+    if (part == "..") fail(cannot_write, std::strerror(ENOENT));
   const fs::path canonical = fs::weakly_canonical(x, ec);
   if (ec) fail(cannot_write, ec.message());
   return canonical.string();
 }
 
-bool is_standard_output(const std::string& path, int fd) {
-  struct stat file {}, stream {};
-  return ::stat(path.c_str(), &file) == 0 && ::fstat(fd, &stream) == 0 && file.st_dev == stream.st_dev &&
-         file.st_ino == stream.st_ino;
+int descriptor_alias(const std::string& path) {
+  namespace fs = std::filesystem;
+  const fs::path p = fs::path(path).lexically_normal();
+  if (p == "/dev/stdin") return STDIN_FILENO;
+  if (p == "/dev/stdout") return STDOUT_FILENO;
+  if (p == "/dev/stderr") return STDERR_FILENO;
+  const fs::path parent = p.parent_path();
+  const bool fd_directory = parent == "/dev/fd" || parent == "/proc/self/fd" ||
+                            parent == "/proc/" + std::to_string(::getpid()) + "/fd";
+  if (!fd_directory) return -1;
+  const std::string name = p.filename().string();
+  int fd = -1;
+  const auto [end, error] = std::from_chars(name.data(), name.data() + name.size(), fd);
+  return error == std::errc() && end == name.data() + name.size() && fd >= 0 ? fd : -1;
 }
+
+std::string descriptor_problem(int fd) {
+  const int flags = ::fcntl(fd, F_GETFL);
+  const std::string which = fd == STDOUT_FILENO ? "standard output"
+                            : fd == STDERR_FILENO ? "standard error"
+                                                  : "descriptor " + std::to_string(fd);
+  if (flags < 0) return which + " is closed";
+  if ((flags & O_ACCMODE) == O_RDONLY) return which + " is not open for writing";
+  return "";
+}
+
+namespace {
+
+// In place: the file keeps its inode (links, owner, mode), but a failure midway leaves it cut.
+void write_in_place(const std::string& path, const std::string& content, int extra_flags) {
+  const std::string cannot_write = "cannot write '" + path + "'";
+  // Non-blocking open: a FIFO that no process reads is an error, not a wait forever.
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK | extra_flags);
+  if (fd < 0) fail(cannot_write, errno == ENXIO ? "it is a FIFO that no process reads" : std::strerror(errno));
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
+  int error = write_all(fd, content);
+  if (::close(fd) != 0 && error == 0) error = errno;
+  if (error) fail(cannot_write, std::strerror(error));
+}
+
+}  // namespace
 
 // A regular file (or a new name) is written to a temporary file in the directory of the file it
 // lands on (written_path) and renamed over that file: a failure midway leaves no partial file, a
-// reader never sees one, and a symbolic link on the way stays a link to the new content. What
-// stdout or stderr already writes to (/dev/stdout, or the file the shell redirected it to) is
-// written through that descriptor, where it stands: opened anew it would be truncated under the
-// shell's `>>` and overwritten by what the program prints next. A FIFO or a character device
-// (/dev/null) is written in place: a rename would replace it, not write to it.
+// reader never sees one, and a symbolic link on the way stays a link to the new content. Where
+// that directory takes no new file, or the rename is refused (a sticky directory, a file of
+// another owner), an existing writable file is rewritten in place instead. A name for one of our
+// descriptors (/dev/stdout, /dev/fd/3) is written through it, where it stands: opened anew it
+// would be truncated under the shell's `>>`, or be another file than the descriptor's. A FIFO or
+// a character device (/dev/null) is written in place: a rename would replace it.
 void write_text_file(const std::string& path, const std::string& content) {
   namespace fs = std::filesystem;
   const std::string cannot_write = "cannot write '" + path + "'";
-  for (const int fd : {STDOUT_FILENO, STDERR_FILENO})
-    if (is_standard_output(path, fd)) {
-      if (const int error = write_all(fd, content)) fail(cannot_write, std::strerror(error));
-      return;
-    }
+  if (const int fd = descriptor_alias(path); fd >= 0) {
+    if (const std::string problem = descriptor_problem(fd); !problem.empty()) fail(cannot_write, problem);
+    if (const int error = write_all(fd, content)) fail(cannot_write, std::strerror(error));
+    return;
+  }
   struct stat st {};
   const bool exists = ::stat(path.c_str(), &st) == 0;  // of what the links lead to
   if (exists && S_ISDIR(st.st_mode)) fail(cannot_write, "it is a directory");
   if (exists && !S_ISREG(st.st_mode)) {
     if (!S_ISCHR(st.st_mode) && !S_ISFIFO(st.st_mode))
       fail(cannot_write, "it is neither a regular file, a character device nor a FIFO");
-    // Non-blocking open: a FIFO that no process reads is an error, not a wait forever.
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK);
-    if (fd < 0) fail(cannot_write, errno == ENXIO ? "it is a FIFO that no process reads" : std::strerror(errno));
-    ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
-    int error = write_all(fd, content);
-    if (::close(fd) != 0 && error == 0) error = errno;
-    if (error) fail(cannot_write, std::strerror(error));
+    write_in_place(path, content, 0);
     return;
   }
   const fs::path target = written_path(path);
+  const bool rewritable = exists && ::access(path.c_str(), W_OK) == 0;
+  auto refused = [](int error) { return error == EACCES || error == EPERM; };
   const std::string temporary = temporary_name_in(target.parent_path());
   const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-  if (fd < 0) fail(cannot_write, std::strerror(errno));
-  if (exists) ::fchmod(fd, st.st_mode & 07777);  // the file renamed over keeps its mode
+  if (fd < 0) {
+    const int error = errno;
+    if (rewritable && refused(error)) return write_in_place(path, content, O_TRUNC);
+    fail(cannot_write, std::strerror(error));
+  }
+  if (exists) {  // the new file takes the old one's mode (not set-id bits) and, for root, owner
+    if (::geteuid() == 0) [[maybe_unused]] const int ignored = ::fchown(fd, st.st_uid, st.st_gid);
+    ::fchmod(fd, st.st_mode & 0777);
+  }
   int error = write_all(fd, content);
   if (::close(fd) != 0 && error == 0) error = errno;  // a full disk may show only here
-  std::error_code ec, ignored;
-  if (error == 0) fs::rename(temporary, target, ec);
-  if (error != 0 || ec) {
+  std::error_code ignored;
+  if (error != 0) {
     fs::remove(temporary, ignored);
-    fail(cannot_write, error != 0 ? std::strerror(error) : ec.message());
+    fail(cannot_write, std::strerror(error));
+  }
+  std::error_code ec;
+  fs::rename(temporary, target, ec);
+  if (ec) {
+    fs::remove(temporary, ignored);
+    if (rewritable && refused(ec.value())) return write_in_place(path, content, O_TRUNC);
+    fail(cannot_write, ec.message());
   }
 }
 

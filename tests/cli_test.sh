@@ -3,12 +3,13 @@
 # batch of malformed inputs that must each give one clear `error:` line and exit code 1 (never a
 # crash, a hang or another code). Usage: cli_test.sh PATH/TO/injective-param SOURCE_DIR
 set -u
-CLI=$1
-SRC=$2
+CLI=$(realpath "$1")
+SRC=$(realpath "$2")
 DATA=$SRC/tests/data
 EX=$SRC/examples/data
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
+cd "$TMP" || exit 1  # a command that writes where it should not writes here, not into the tree
 source "$SRC/tests/expect.sh"
 
 # bad NAME PATTERN FILE-CONTENT: `info` on a file with that content must be an input error.
@@ -235,10 +236,45 @@ expect 1 "^error: cannot write .*File name too long" -- "$CLI" solve "$S_OBJ" "$
 expect 1 "^error: option -o needs a value, got the option '--quiet'" -- "$CLI" solve "$S_OBJ" "$S_C" -o --quiet
 expect 1 "^error: option --report needs a value, got an empty one" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/e.obj" --report ''
 
+# A file that stdout is also redirected to is replaced, not appended to (only a descriptor's
+# name, /dev/stdout or /dev/fd/N, writes through the descriptor).
+"$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/both.obj" >>"$TMP/both.obj" 2>/dev/null
+"$CLI" check "$S_OBJ" "$S_C" "$TMP/both.obj" >/dev/null 2>&1 && ok || ko "-o F >> F appended to F"
+printf 'KEEP\n' >"$TMP/fd3.log"
+"$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/fd3.obj" --report /dev/fd/3 --quiet 3>>"$TMP/fd3.log" >/dev/null 2>&1
+head -1 "$TMP/fd3.log" | grep -q '^KEEP$' && grep -q '"success": true' "$TMP/fd3.log" && ok || ko "--report /dev/fd/3 3>>log"
+# Silenced stdout stays silent: -o /dev/null >/dev/null puts nothing on stderr.
+[ -z "$("$CLI" solve "$S_OBJ" "$S_C" -o /dev/null 2>&1 >/dev/null)" ] && ok || ko "summary moved to stderr for -o /dev/null"
+expect 1 "^error: cannot write '/dev/stdout': standard output is closed" -- bash -c "exec '$CLI' solve '$S_OBJ' '$S_C' -o /dev/stdout >&-"
+# A non-blocking pipe as stdout: waited on, not cut at 64 KiB.
+python3 - "$CLI" "$S_OBJ" "$S_C" "$TMP" <<'PY' && ok || ko "-o /dev/stdout into a non-blocking pipe"
+import fcntl, os, subprocess, sys, time
+cli, mesh, cons, tmp = sys.argv[1:]
+r, w = os.pipe()
+fcntl.fcntl(w, fcntl.F_SETFL, fcntl.fcntl(w, fcntl.F_GETFL) | os.O_NONBLOCK)
+p = subprocess.Popen([cli, "solve", mesh, cons, "-o", "/dev/stdout", "--quiet"], stdout=w, stderr=subprocess.DEVNULL)
+os.close(w)
+time.sleep(1)
+data = b"".join(iter(lambda: os.read(r, 1 << 16), b""))
+open(tmp + "/nonblocking.obj", "wb").write(data)
+sys.exit(p.wait() != 0 or subprocess.call([cli, "check", mesh, cons, tmp + "/nonblocking.obj"], stdout=subprocess.DEVNULL) != 0)
+PY
+# A link through a missing directory and "..": the kernel cannot follow it, nor do we.
+mkdir "$TMP/q"
+ln -s nodir/../qt.obj "$TMP/q/l.obj"
+expect 1 "^error: cannot write '.*q/l.obj': No such file or directory" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/q/l.obj"
+# As root: a rewritten file keeps its owner, and loses set-id bits rather than gaining root's.
+if [ "$(id -u)" = 0 ] && id nobody >/dev/null 2>&1; then
+  printf 'old\n' >"$TMP/owned.obj"
+  chown nobody "$TMP/owned.obj" && chmod 4754 "$TMP/owned.obj"
+  "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/owned.obj" --quiet >/dev/null 2>&1
+  [ "$(stat -c '%U %a' "$TMP/owned.obj")" = "nobody 754" ] && ok || ko "owner or mode of a rewritten file: $(stat -c '%U %a' "$TMP/owned.obj")"
+fi
+
 # --- inputs that are not text, or not what they say ---
 ln -s /dev/zero "$TMP/zero.obj"
-expect 1 "^error: .*zero.obj: byte 0 is a NUL byte: this is not a text file" -- "$CLI" info "$TMP/zero.obj"
-expect 1 "^error: /dev/zero: byte 0 is a NUL byte" -- "$CLI" solve "$S_OBJ" /dev/zero -o "$TMP/z.obj"
+expect 1 "^error: .*zero.obj:1: byte 0 is a NUL byte: this is not a text file" -- "$CLI" info "$TMP/zero.obj"
+expect 1 "^error: /dev/zero:1: byte 0 is a NUL byte" -- "$CLI" solve "$S_OBJ" /dev/zero -o "$TMP/z.obj"
 ln -s /dev/urandom "$TMP/random.ply"
 expect 1 "^error: .*random.ply:1: not a PLY file" -- "$CLI" info "$TMP/random.ply"
 bad_mesh upper.obj "mesh has no vertices; ignored lines with unknown keywords: 'F' \(1x\), 'V' \(3x\)" "V 0 0 0\nV 1 0 0\nV 0 1 0\nF 1 2 3\n"

@@ -520,11 +520,17 @@ TEST_CASE("write_text_file keeps a symbolic link a link, to the new content; wri
 TEST_CASE("readers stop at binary data in text files and at a non-PLY start", "[io]") {
   TempDir dir;
   const std::string nul = dir.file("nul.obj", std::string("v 0 0 0\nv 1\0 0 0\n", 17));
-  REQUIRE_THROWS_WITH(read_mesh(nul), Contains(nul + ": byte 11 is a NUL byte: this is not a text file"));
+  REQUIRE_THROWS_WITH(read_mesh(nul), Contains(nul + ":2: byte 11 is a NUL byte: this is not a text file"));
   const std::string constraints = dir.file("c.txt", std::string("0 0 0\n\0", 7));
-  REQUIRE_THROWS_WITH(read_constraints(constraints, 3), Contains("byte 6 is a NUL byte"));
+  REQUIRE_THROWS_WITH(read_constraints(constraints, 3), Contains(":2: byte 6 is a NUL byte"));
   const std::string ply = dir.file("x.ply", std::string("\0\0\0\0\0", 5));
   REQUIRE_THROWS_WITH(read_mesh(ply), Contains(ply + ":1: not a PLY file"));
+  // A byte order mark before "ply" is no reason to refuse (the header reader skips it too).
+  const std::string bom = dir.file("bom.ply", "\xEF\xBB\xBFply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+                                            "property float y\nproperty float z\nelement face 1\n"
+                                            "property list uchar int vertex_indices\nend_header\n"
+                                            "0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  CHECK(read_mesh(bom).F.rows() == 1);
   // A control byte in a token is shown escaped, so that the message is whole.
   const std::string control = dir.file("control.obj", "v 0 0 0\nv 1\x01 0 0\nv 0 1 0\nf 1 2 3\n");
   REQUIRE_THROWS_WITH(read_mesh(control), EndsWith("'1\\x01' is not a number"));

@@ -23,24 +23,29 @@
 //   write_obj(path, V, F, UV)    `v` lines in order, one `vt` per vertex (vt index = vertex
 //                            index), `f a/a b/b c/c`, every number printed as %.17g so that a
 //                            UV written and read back is bit-identical. Written as
-//                            write_text_file writes, so a failure leaves no partial file.
-//                            Non-finite V or UV is refused (read_mesh would reject the file).
-//                            Does not check whether `path` is an input file.
-//   write_text_file(path, text)  how write_obj writes: to a temporary file in the directory of
-//                            written_path(path), renamed over that file (a symbolic link on the
-//                            way stays a link, now to the new content); through the descriptor
-//                            when `path` is what stdout or stderr writes to (/dev/stdout, or the
-//                            file the shell redirected it to: `>>` appends, nothing is truncated);
-//                            in place into a FIFO or character device (/dev/null). A FIFO with no
-//                            reader, a directory or a block device is an InputError.
-//   written_path(path)       the file write_text_file(path) replaces or creates: `path` made
-//                            absolute, its symbolic links followed (a dangling link's target
-//                            too). InputError when that cannot be worked out: a loop of links,
-//                            a name longer than NAME_MAX.
-//   is_standard_output(path, fd)  whether `path` names the file that descriptor `fd` writes to.
+//                            write_text_file writes. Non-finite V or UV is refused (read_mesh
+//                            would reject the file). Does not check whether `path` is an input.
+//   write_text_file(path, text)  how write_obj writes. A regular file (or a new name): to a
+//                            temporary file in the directory of written_path(path), renamed over
+//                            that file, so that a failure leaves no partial file and a symbolic
+//                            link on the way stays a link, now to the new content; where that
+//                            directory takes no new file or the rename is refused, an existing
+//                            writable file is rewritten in place. A name for one of the process's
+//                            descriptors (descriptor_alias: /dev/stdout, /dev/fd/3): written
+//                            through that descriptor where it stands (`>>` appends). A FIFO or a
+//                            character device (/dev/null): in place. A FIFO with no reader, a
+//                            directory, a block device or a closed descriptor is an InputError.
+//   written_path(path)       the regular file write_text_file(path) replaces or creates: `path`
+//                            made absolute, its symbolic links followed (a dangling link's target
+//                            too). InputError when that cannot be worked out: a loop of links, a
+//                            name longer than NAME_MAX, a missing directory followed by "..".
+//   descriptor_alias(path)   N when `path` names descriptor N of this process (/dev/stdin,
+//                            /dev/stdout, /dev/stderr, /dev/fd/N, /proc/self/fd/N), else -1.
+//   descriptor_problem(fd)   why descriptor fd cannot be written to ("standard output is closed",
+//                            "... is not open for writing"), or "" when it can.
 // All readers throw InputError naming the file and the line of the problem ("path:LINE: what";
 // binary PLY names the element and byte offset). A NUL byte in a text file (OBJ, OFF, constraints)
-// and a .ply that does not start with "ply" are refused as soon as they are read, so that an
+// and a .ply that does not start with "ply" are refused within the first 16 MB read, so that an
 // endless stream given as a file (/dev/zero) stops there. Data after what the OFF or PLY header
 // announces is ignored with a warning. Warnings start with the path. None of them
 // judge topology: build_mesh / validate_disk_mesh (mesh.hpp) do that.
@@ -76,6 +81,8 @@ void write_text_file(const std::string& path, const std::string& text);
 
 std::string written_path(const std::string& path);
 
-bool is_standard_output(const std::string& path, int fd);
+int descriptor_alias(const std::string& path);
+
+std::string descriptor_problem(int fd);
 
 }  // namespace injective_param

@@ -81,7 +81,7 @@ const char* kSolveHelp =
     "                         smaller T often finds a lower energy after a plateau, slower;\n"
     "                         0 stops only when no step lowers the energy, or after N\n"
     "  --sd-iterations N      at most N iterations of that descent (default 100; 0 = none)\n"
-    "  --quiet                no progress on stderr and no summary on stdout\n";
+    "  --quiet                no progress and no summary\n";
 
 const char* kInfoHelp =
     "usage: injective-param info MESH\n"
@@ -127,12 +127,12 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
                 const std::vector<std::string>& flags, const std::map<std::string, std::string>& aliases = {}) {
   Args args;
   for (int i = first; i < argc; ++i) {
-    const std::string typed = argv[i];  // for messages: "-o", not its long name
+    const std::string typed = argv[i];  // messages about its value say "-o" when "-o" was typed
     const std::string a = aliases.count(typed) ? aliases.at(typed) : typed;
     if (a.size() > 1 && a[0] == '-') {
       if (std::find(with_value.begin(), with_value.end(), a) != with_value.end()) {
         if (i + 1 >= argc) throw UsageError("option " + typed + " needs a value");
-        if (args.values.count(a)) throw UsageError("option " + a + " is given twice");
+        if (args.values.count(a)) throw UsageError("option " + a + " is given twice");  // -o and --output alike
         const std::string value = argv[++i];
         // "-o --quiet" is a forgotten value, not a file named --quiet; "" is no file at all.
         const bool is_option = aliases.count(value) ||
@@ -205,9 +205,15 @@ fs::path landing(const std::string& p) {
   }
 }
 
-// Whether `path` is what stdout writes to (/dev/stdout, or a file stdout is redirected to): the
-// summary then goes to stderr, not into that output.
-bool is_stdout(const std::string& path) { return ip::is_standard_output(path, STDOUT_FILENO); }
+// Whether an output goes out through stdout (/dev/stdout, /dev/fd/1) into a file or a pipe: the
+// summary then goes to stderr, not into that output. (On a terminal both may share it.)
+bool summary_to_stderr(const std::vector<std::string>& outputs) {
+  struct stat st {};
+  const bool terminal_or_device = ::fstat(STDOUT_FILENO, &st) == 0 && S_ISCHR(st.st_mode);
+  return !terminal_or_device && std::any_of(outputs.begin(), outputs.end(), [](const std::string& output) {
+    return ip::descriptor_alias(output) == STDOUT_FILENO;
+  });
+}
 
 // Whether two paths name one file, existing or not ("out.obj", "./out.obj", a link to it). By
 // device and inode when both exist: std::filesystem::equivalent says no for FIFOs.
@@ -222,12 +228,13 @@ bool same_file(const std::string& a, const std::string& b) {
 // Whether `output` can be written, tried before any work: an existing file must be writable,
 // and where a new one (or write_text_file's temporary) goes, a file must be creatable.
 std::string why_not_writable(const std::string& output) {
-  if (is_stdout(output) || ip::is_standard_output(output, STDERR_FILENO)) return "";  // through the descriptor
+  if (const int fd = ip::descriptor_alias(output); fd >= 0) return ip::descriptor_problem(fd);
   struct stat st {};
   const bool exists = ::stat(output.c_str(), &st) == 0;
   if (exists && S_ISDIR(st.st_mode)) return "it is a directory";
   if (exists && ::access(output.c_str(), W_OK) != 0) return std::strerror(errno);
-  if (exists && !S_ISREG(st.st_mode)) return "";  // a device or FIFO is written in place
+  // A device or FIFO is written in place; so is a writable file that cannot be replaced.
+  if (exists) return "";
   fs::path target;
   try {
     target = ip::written_path(output);
@@ -336,7 +343,7 @@ int cmd_solve(int argc, char** argv) {
   if (!report.empty()) ip::write_text_file(report, ip::to_json(result));
   if (!svg.empty()) ip::write_svg(svg, mesh.F, result.uv, constraints);
   if (!args.has("--quiet")) {
-    std::ostream& summary = std::any_of(outputs.begin(), outputs.end(), is_stdout) ? std::cerr : std::cout;
+    std::ostream& summary = summary_to_stderr(outputs) ? std::cerr : std::cout;
     char figures[256];
     std::snprintf(figures, sizeof figures,
                   "%.3f s; SD energy %.6g (unconstrained %.6g); %d flips after moving the constraints, %d remesh round(s)",
@@ -407,7 +414,7 @@ int cmd_tutte(int argc, char** argv) {
   const Eigen::MatrixX2d UV = ip::tutte_embedding(data.V, data.F, options);
   const ip::Certificate certificate = ip::verify(data.V, data.F, UV, {});
   ip::write_obj(output, data.V, data.F, UV);
-  (is_stdout(output) ? std::cerr : std::cout) << "wrote " << output << "\n" << certificate.summary() << "\n";
+  (summary_to_stderr({output}) ? std::cerr : std::cout) << "wrote " << output << "\n" << certificate.summary() << "\n";
   return certificate.success() ? kExitSuccess : kExitNotCertified;
 }
 
