@@ -233,6 +233,7 @@ long=$(printf 'a%.0s' $(seq 246)).obj
 expect 0 "^success" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/$long"
 expect 1 "^error: cannot write .*File name too long" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/a$long$long"
 # An option's value must be one: not another option, not empty.
+expect 1 "^error: option --time-limit expects a number within double's range, got '1e309'" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/e.obj" --time-limit 1e309
 expect 1 "^error: option -o needs a value, got the option '--quiet'" -- "$CLI" solve "$S_OBJ" "$S_C" -o --quiet
 expect 1 "^error: option --report needs a value, got an empty one" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/e.obj" --report ''
 

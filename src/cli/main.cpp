@@ -17,6 +17,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -160,6 +161,8 @@ double parse_number(const std::string& option, const std::string& text) {
       size_t used = 0;
       const double x = std::stod(text, &used);
       if (used == text.size() && std::isfinite(x)) return x;
+    } catch (const std::out_of_range&) {  // 1e309, 1e-400: a number, but not a double
+      throw UsageError("option " + option + " expects a number within double's range, got '" + text + "'");
     } catch (const std::exception&) {
     }
   }
