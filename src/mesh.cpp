@@ -106,7 +106,24 @@ Mesh build_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   return mesh;
 }
 
+namespace {
+
+// A mesh with deleted elements not yet garbage-collected has holes in its index range (its
+// vertex i is no longer row i of anything): refused rather than guessed at.
+void require_no_deleted_elements(const Mesh& mesh) {
+  std::size_t live_vertices = 0, live_faces = 0;
+  for ([[maybe_unused]] const auto vh : mesh.vertices()) ++live_vertices;
+  for ([[maybe_unused]] const auto fh : mesh.faces()) ++live_faces;
+  if (live_vertices != mesh.n_vertices() || live_faces != mesh.n_faces())
+    throw InputError("the mesh has deleted elements (" + std::to_string(mesh.n_vertices() - live_vertices) +
+                     " vertices, " + std::to_string(mesh.n_faces() - live_faces) +
+                     " faces): call garbage_collection() on it first");
+}
+
+}  // namespace
+
 Eigen::MatrixXd vertices(const Mesh& mesh) {
+  require_no_deleted_elements(mesh);
   Eigen::MatrixXd V(mesh.n_vertices(), 3);
   for (const auto vh : mesh.vertices()) {
     const Mesh::Point& p = mesh.point(vh);
@@ -116,6 +133,7 @@ Eigen::MatrixXd vertices(const Mesh& mesh) {
 }
 
 Eigen::MatrixXi faces(const Mesh& mesh) {
+  require_no_deleted_elements(mesh);
   Eigen::MatrixXi F(mesh.n_faces(), 3);
   for (const auto fh : mesh.faces()) {
     // Start at the face's first halfedge: build_mesh's add_face keeps the input corner order.
@@ -126,6 +144,8 @@ Eigen::MatrixXi faces(const Mesh& mesh) {
 }
 
 Eigen::MatrixX2d texcoords(const Mesh& mesh) {
+  require_no_deleted_elements(mesh);
+  if (!mesh.has_vertex_texcoords2D()) throw InputError("the mesh has no vertex texture coordinates");
   Eigen::MatrixX2d UV(mesh.n_vertices(), 2);
   for (const auto vh : mesh.vertices()) {
     const Mesh::TexCoord2D& t = mesh.texcoord2D(vh);
@@ -135,6 +155,8 @@ Eigen::MatrixX2d texcoords(const Mesh& mesh) {
 }
 
 void set_texcoords(Mesh& mesh, const Eigen::MatrixX2d& UV) {
+  require_no_deleted_elements(mesh);
+  if (!mesh.has_vertex_texcoords2D()) mesh.request_vertex_texcoords2D();  // released by the caller
   if (UV.rows() != static_cast<Eigen::Index>(mesh.n_vertices()))
     throw InputError("UV has " + std::to_string(UV.rows()) + " rows, mesh has " +
                      std::to_string(mesh.n_vertices()) + " vertices");
@@ -151,6 +173,14 @@ std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices) 
 }
 
 Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices) {
+  // The one check every caller needs before indexing by F (the SD optimizer and the Tutte
+  // embedding start here): an empty F, or faces with repeated corners, still have a topology.
+  if (F.rows() > 0 && F.cols() != 3) throw InputError("face matrix must have 3 columns, has " + std::to_string(F.cols()));
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (F(f, c) < 0 || F(f, c) >= num_vertices)
+        throw InputError(face_string(F, f) + ": vertex index " + std::to_string(F(f, c)) + " out of range (mesh has " +
+                         std::to_string(num_vertices) + " vertices)");
   Topology t;
   t.num_vertices = num_vertices;
   t.num_faces = static_cast<int>(F.rows());

@@ -61,10 +61,12 @@ std::string edge_name(int a, int b) { return std::to_string(a) + "-" + std::to_s
 
 void validate(const Eigen::MatrixX2d& UV, const std::vector<int>& loop, const std::vector<Eigen::Vector2d>& contain,
               const ScaffoldOptions& options) {
-  if (!(options.box_scale > 1.0) || !std::isfinite(options.box_scale))
-    throw InputError("scaffold: box_scale must be finite and > 1, got " + std::to_string(options.box_scale));
-  if (options.samples_per_side < 2)
-    throw InputError("scaffold: samples_per_side must be >= 2, got " + std::to_string(options.samples_per_side));
+  // Upper bounds far above any useful value, below what overflows: a box 1e300 times the layout
+  // has an infinite area, and 2^30 samples a side overflow the point count.
+  if (!(options.box_scale > 1.0 && options.box_scale <= 1e6))
+    throw InputError("scaffold: box_scale must be in (1, 1e6], got " + std::to_string(options.box_scale));
+  if (options.samples_per_side < 2 || options.samples_per_side > 100000)
+    throw InputError("scaffold: samples_per_side must be in [2, 100000], got " + std::to_string(options.samples_per_side));
   if (!(options.rho > 0.0)) throw InputError("scaffold: rho must be > 0 (infinity = no refinement)");
   if (loop.size() < 3)
     throw InputError("scaffold: boundary loop needs at least 3 vertices, got " + std::to_string(loop.size()));
@@ -385,6 +387,8 @@ Scaffold build_scaffold(const Eigen::MatrixX2d& UV, const std::vector<int>& boun
     const double l = mean_loop_edge_length(T);
     const double region_area =
         polygon_area(T.points, 0, T.num_box) - polygon_area(T.points, T.num_box, T.points.size());
+    if (!std::isfinite(region_area))  // a point to contain near 1e200: refinement would never end
+      throw InputError("scaffold: the box's area overflows double (a point to contain is too far away)");
     // Targets far from a small mesh would ask for (box side / l)² points (10^10 for a 9-vertex
     // grid pulled 10^6 edges away): beyond max(4n, kLargestTriangleCount) the triangles grow.
     const double max_triangles = std::max(4.0 * n, kLargestTriangleCount);

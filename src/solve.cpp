@@ -430,6 +430,10 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
     if (scaf_iterations < -1)
       throw InputError("Options::restart_inits must be SCAF iteration counts (-1 = to convergence), got " +
                        std::to_string(scaf_iterations));
+  // The routes' waypoints are all made before the first leg: a bound keeps them few.
+  if (options.pull_groups > 1000 || options.pull_path_steps > 1000)
+    throw InputError("Options::pull_groups and pull_path_steps must be at most 1000, got " +
+                     std::to_string(options.pull_groups) + " and " + std::to_string(options.pull_path_steps));
   if (options.max_remesh_rounds < 0)
     throw InputError("Options::max_remesh_rounds must be 0 or more, got " + std::to_string(options.max_remesh_rounds));
   if (!(options.time_limit_s >= 0)) {

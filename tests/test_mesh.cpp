@@ -118,6 +118,14 @@ TEST_CASE("analyze_topology counts loops, components and Euler characteristic", 
     CHECK(t.num_misoriented_edges == 1);
     CHECK_THAT(t.why_not_disk(), Contains("opposite orientation") && Contains("(0, 1)"));
   }
+  SECTION("a face index out of range, or a face matrix of another width, is an InputError") {
+    Eigen::MatrixXi T(2, 3);
+    T << 0, 1, 2, 1, 3, 7;
+    CHECK_THROWS_WITH(analyze_topology(T, 4), Contains("face 1") && Contains("vertex index 7 out of range"));
+    T(1, 2) = -1;
+    CHECK_THROWS_WITH(analyze_topology(T, 4), Contains("vertex index -1 out of range"));
+    CHECK_THROWS_WITH(analyze_topology(Eigen::MatrixXi::Zero(2, 2), 4), Contains("3 columns"));
+  }
   SECTION("a face given twice, in either orientation, is named") {
     Eigen::MatrixXi T(4, 3);
     T << 0, 1, 2, 1, 3, 2, 2, 1, 0, 1, 3, 2;  // face 2 repeats face 0 reversed, face 3 repeats face 1

@@ -286,6 +286,11 @@ TEST_CASE("scaffold is deterministic", "[scaffold]") {
   CHECK(a.box_vertices == b.box_vertices);
 }
 
+TEST_CASE("scaffold refuses a box whose area overflows double instead of refining forever", "[scaffold]") {
+  const Layout P = star_layout(6);
+  CHECK_THROWS_WITH(build_scaffold(P.UV, P.loop, {Eigen::Vector2d(1e200, 0)}), Catch::Contains("overflows double"));
+}
+
 TEST_CASE("scaffold rejects a boundary that is not a simple CCW polygon", "[scaffold]") {
   SECTION("self-intersecting: two boundary vertices swapped") {
     Layout P = star_layout(6);

@@ -465,6 +465,19 @@ struct PullCase {
 };
 }  // namespace
 
+TEST_CASE("pull_to_targets and the SD optimizer refuse bad indices before using them", "[sd_optimizer]") {
+  PullCase c;
+  const int n = static_cast<int>(c.UV.rows());
+  CHECK_THROWS_WITH(pull_to_targets(c.mesh.V, c.mesh.F, c.UV, ConstraintMap{{n, {0, 0}}}, 1.0, 1e-6),
+                    Catch::Contains("pull_to_targets: vertex " + std::to_string(n) + " out of range"));
+  CHECK_THROWS_WITH(pull_to_targets(c.mesh.V, c.mesh.F, c.UV, ConstraintMap{{-1, {0, 0}}}, 1.0, 1e-6),
+                    Catch::Contains("vertex -1 out of range"));
+  Eigen::MatrixXi F = c.mesh.F;
+  F(0, 1) = n + 5;
+  CHECK_THROWS_WITH(minimize_symmetric_dirichlet(c.mesh.V, F, c.UV, {}), Catch::Contains("out of range"));
+  CHECK_THROWS_WITH(minimize_symmetric_dirichlet(c.mesh.V.leftCols(2), c.mesh.F, c.UV, {}), Catch::Contains("3 columns"));
+}
+
 TEST_CASE("pull_to_targets drags free vertices toward their targets, injective throughout", "[sd_optimizer]") {
   PullCase c;
   const double before = c.distance(c.UV);

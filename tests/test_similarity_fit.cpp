@@ -126,3 +126,9 @@ TEST_CASE("the fitted similarity keeps a Tutte layout injective", "[similarity_f
   CHECK(verify(F, P0).injective);
   CHECK(verify(F, P).injective);
 }
+
+TEST_CASE("fit_similarity refuses a constrained vertex outside UV", "[similarity_fit]") {
+  const Eigen::MatrixX2d UV = Eigen::MatrixX2d::Zero(3, 2);
+  CHECK_THROWS_WITH(fit_similarity(UV, ConstraintMap{{3, {0, 0}}}), Catch::Contains("constrained vertex 3 out of range"));
+  CHECK_THROWS_WITH(fit_similarity(UV, ConstraintMap{{-1, {0, 0}}}), Catch::Contains("constrained vertex -1 out of range"));
+}

@@ -406,6 +406,25 @@ TEST_CASE("solve: the three entry points agree and runs are deterministic", "[so
   const Result on_mesh = solve(mesh, constraints);
   CHECK(on_mesh.uv == first.uv);
   CHECK(texcoords(mesh) == first.uv);
+
+  // A mesh whose texture coordinates the caller released gets them back, with the result.
+  mesh.release_vertex_texcoords2D();
+  REQUIRE_FALSE(mesh.has_vertex_texcoords2D());
+  CHECK(solve(mesh, constraints).uv == first.uv);
+  CHECK(texcoords(mesh) == first.uv);
+}
+
+TEST_CASE("solve: a mesh with deleted elements not garbage-collected is refused, not guessed at", "[solve]") {
+  const Example e = load("saddle.obj");
+  Mesh mesh = build_mesh(e.data.V, e.data.F);
+  mesh.request_vertex_status();
+  mesh.request_edge_status();
+  mesh.request_face_status();
+  mesh.delete_face(mesh.face_handle(0), false);
+  REQUIRE_THROWS_WITH(solve(mesh, ConstraintMap{}), Catch::Contains("the mesh has deleted elements (0 vertices, 1 faces)") &&
+                                                       Catch::Contains("garbage_collection()"));
+  mesh.garbage_collection();
+  CHECK(solve(mesh, ConstraintMap{}).success);
 }
 
 TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
@@ -420,6 +439,17 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   Eigen::MatrixX2d bc(2, 2);
   bc << 0, 0, 1, 1;
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, b, bc), Catch::Contains("vertex 3"));
+  // Options whose size alone would exhaust time or memory before any deadline is looked at.
+  const ConstraintMap one{{0, {0, 0}}};
+  Options huge;
+  huge.pull_path_steps = 10000000;
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("pull_path_steps must be at most 1000"));
+  huge = Options{};
+  huge.scaffold.box_scale = 1e300;
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("box_scale must be in (1, 1e6]"));
+  huge = Options{};
+  huge.scaffold.samples_per_side = 1 << 30;
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("samples_per_side must be in [2, 100000]"));
 }
 
 TEST_CASE("solve: a boundary constrained to a pentagram fails, and the message says where it crosses itself", "[solve]") {

@@ -391,13 +391,13 @@ inline double twice_signed_area(const Eigen::MatrixX2d& X, const Eigen::MatrixXi
 }
 
 inline int untangle_locally(const Eigen::MatrixXi& F, Eigen::MatrixX2d& X, const std::vector<char>& is_fixed,
-                            int sweeps) {
+                            int sweeps, const StageControl& control = {}) {
   const Eigen::Index n = X.rows();
   std::vector<std::vector<int>> fan(n);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int c = 0; c < 3; ++c) fan[F(f, c)].push_back(static_cast<int>(f));
   int moves = 0;
-  for (int sweep = 0; sweep < sweeps; ++sweep) {
+  for (int sweep = 0; sweep < sweeps && !control.expired(); ++sweep) {
     std::vector<char> active(n, 0);
     bool any = false;
     for (Eigen::Index f = 0; f < F.rows(); ++f) {
@@ -732,7 +732,7 @@ inline StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, 
   if (best_count > 0 && !stats.stopped_by_time && options.untangle_sweeps > 0) {
     std::vector<char> is_fixed(X.rows(), 0);
     for (int v : fixed) is_fixed[v] = 1;
-    detail::untangle_locally(F, X, is_fixed, options.untangle_sweeps);
+    detail::untangle_locally(F, X, is_fixed, options.untangle_sweeps, control);
   }
   if (!stats.stopped_by_time && options.winslow_rounds > 0) {
     const int left = detail::untangle_winslow(F, fit, rest, scale, X, options.winslow_rounds, control);

@@ -52,6 +52,7 @@ struct InitOptions {
 inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                                         const TutteOptions& options = {}) {
   const int n = static_cast<int>(V.rows());
+  if (V.cols() != 3) throw InputError("Tutte embedding: V must have 3 columns, has " + std::to_string(V.cols()));
   const Topology topology = analyze_topology(F, n);
   if (!topology.is_disk()) throw InputError("Tutte embedding needs a disk: " + topology.why_not_disk());
   const std::vector<int>& loop = topology.boundary_loops.front();

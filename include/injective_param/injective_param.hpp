@@ -77,12 +77,12 @@ struct Options {
                                   // {1, 10, 100} rescued 7, with 1000 iterations 9
   int pull_groups = 3;  // then the same pulls farthest first: the constrained vertices join in
                         // this many groups (at most one per vertex), farthest from their targets
-                        // first, the others free until their turn; <= 1 = none. Of the 30
+                        // first, the others free until their turn; <= 1 = none, <= 1000. Of the 30
                         // benchmark failures (<= 3.2k vertices) of the straight pulls, 3 groups
                         // certified 7, 5 groups 6
   int pull_path_steps = 5;  // then the same pulls again along as-rigid-as-possible paths in this
                             // many legs (pull_path.hpp), turning close swapped pairs around each
-                            // other; <= 1 = none. Of those 30 failures, alone 4, after farthest
+                            // other; <= 1 = none, <= 1000. Of those 30 failures, alone 4, after farthest
                             // first 3 more (10 together); of the 35 up to 5.1k vertices, alone 5
   std::vector<SdMethod> pull_methods = {SdMethod::ProjectedNewton, SdMethod::Hybrid};  // all the
                             // pulls above with each step rule in turn; empty = no pulls. A pull

@@ -30,8 +30,8 @@
 // Throws InputError when the boundary loop is not a simple polygon in UV (crossing, overlapping
 // or touching edges, a vertex on another edge, two vertices at one position, a vertex repeated,
 // fewer than 3 vertices), when it is clockwise (P reflected), for an id out of range or a
-// non-finite UV / contain point, and for options out of range (box_scale <= 1, samples_per_side
-// < 2, rho <= 0).
+// non-finite UV / contain point, a box whose area overflows double, and for options out of range
+// (box_scale outside (1, 1e6], samples_per_side outside [2, 100000], rho <= 0).
 #pragma once
 
 #include <Eigen/Core>

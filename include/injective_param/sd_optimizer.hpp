@@ -716,8 +716,12 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   stats.stage = stage;  // also the name progress reports: "init", "pull" or "sd_optimizer"
   const int n = static_cast<int>(UV.rows());
   if (V.rows() != n) throw InputError("sd_optimizer: V and UV have different numbers of rows");
+  if (V.cols() != 3) throw InputError("sd_optimizer: V must have 3 columns, has " + std::to_string(V.cols()));
   for (int v : fixed)
     if (v < 0 || v >= n) throw InputError("sd_optimizer: fixed vertex " + std::to_string(v) + " out of range");
+  if (pull)
+    for (const auto& [v, target] : *pull)
+      if (v < 0 || v >= n) throw InputError("pull_to_targets: vertex " + std::to_string(v) + " out of range");
   const Topology topology = analyze_topology(F, n);
   if (!topology.is_disk()) throw InputError("sd_optimizer needs a disk: " + topology.why_not_disk());
   const std::vector<int>& loop = topology.boundary_loops.front();

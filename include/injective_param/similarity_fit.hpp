@@ -11,6 +11,7 @@
 //                                         injective layout stays injective.
 #pragma once
 
+#include <injective_param/errors.hpp>
 #include <injective_param/mesh.hpp>
 
 #include <Eigen/Core>
@@ -39,6 +40,10 @@ inline Similarity fit_similarity(const Eigen::MatrixX2d& UV, const ConstraintMap
                                  const SimilarityFitOptions& options = {}) {
   using C = std::complex<double>;
   Similarity T;
+  for (const auto& [v, target] : constraints)
+    if (v < 0 || v >= UV.rows())
+      throw InputError("fit_similarity: constrained vertex " + std::to_string(v) + " out of range (UV has " +
+                       std::to_string(UV.rows()) + " rows)");
   if (constraints.empty()) return T;
   const double k = static_cast<double>(constraints.size());
   C z_mean = 0, w_mean = 0;
