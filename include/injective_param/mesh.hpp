@@ -5,9 +5,14 @@
 //   build_mesh(V,F)  Mesh with vertex i = row i of V and face f = row f of F (orders preserved).
 //                    Throws InputError for a face that OpenMesh cannot add (non-manifold edge or
 //                    vertex, repeated corner, index out of range), naming the face and vertices.
-//   vertices/faces/texcoords(mesh)   n×3, m×3, n×2 matrices in mesh order.
-//   set_texcoords(mesh, UV)          writes UV row i into vertex i's texcoord.
-//   analyze_topology(F, n)           boundary loops, Euler characteristic, components.
+//   vertices/faces/texcoords(mesh)   n×3, m×3, n×2 matrices in mesh order. InputError for a mesh
+//                                    with deleted elements not yet garbage-collected (its indices
+//                                    have holes), and texcoords for a mesh without texcoords.
+//   set_texcoords(mesh, UV)          writes UV row i into vertex i's texcoord (requesting the
+//                                    property if the mesh has none).
+//   analyze_topology(F, n)           boundary loops, Euler characteristic, components, repeated
+//                                    faces. InputError for an index outside [0, n) or an F that
+//                                    is not m×3.
 //   vertices_in_faces(F, n)          n flags: vertex v is a corner of some face (indices outside
 //                                    [0, n) are skipped).
 //   validate_disk_mesh(V, F)         throws InputError unless (V, F) is a usable disk: finite

@@ -7,6 +7,7 @@
 //                                         squares solution after both centroids are moved to the
 //                                         origin, t = w̄ − a z̄ (the centroids coincide).
 //                                         One constraint (or none): translation only.
+//                                         InputError for a constrained vertex outside UV.
 //   apply(T, UV)                          s R uv + t for every row; orientation-preserving, so an
 //                                         injective layout stays injective.
 #pragma once
