@@ -298,6 +298,22 @@ class Remesher {
 
 }  // namespace
 
+void validate_options(const RemeshOptions& options, const std::string& name) {
+  const auto finite = [](double x) { return std::isfinite(x); };
+  require_option(options.smoothing_passes >= 0, name + ".smoothing_passes", "must be >= 0", options.smoothing_passes);
+  require_option(options.iterations >= 0, name + ".iterations", "must be >= 0", options.iterations);
+  require_option(finite(options.split_ratio) && options.split_ratio > 0, name + ".split_ratio", "must be finite and > 0",
+                 options.split_ratio);
+  require_option(finite(options.collapse_ratio) && options.collapse_ratio >= 0, name + ".collapse_ratio",
+                 "must be finite and >= 0", options.collapse_ratio);
+  require_option(finite(options.max_faces_factor) && options.max_faces_factor > 0, name + ".max_faces_factor",
+                 "must be finite and > 0", options.max_faces_factor);
+  require_option(finite(options.growth) && options.growth >= 1, name + ".growth", "must be finite and >= 1",
+                 options.growth);
+  require_option(options.iteration_smoothing_passes >= 0, name + ".iteration_smoothing_passes", "must be >= 0",
+                 options.iteration_smoothing_passes);
+}
+
 StageStats remesh_scaffold(const Eigen::MatrixX2d& UV, Scaffold& S, const RemeshOptions& options,
                            const StageControl& control) {
   const auto start = StageControl::Clock::now();
@@ -309,12 +325,7 @@ StageStats remesh_scaffold(const Eigen::MatrixX2d& UV, Scaffold& S, const Remesh
   if (n < 0 || UV.rows() != n)
     throw InputError("remesh_scaffold: UV has " + std::to_string(UV.rows()) + " rows, scaffold expects " +
                      std::to_string(n));
-  const auto finite = [](double x) { return std::isfinite(x); };
-  if (!finite(options.split_ratio) || options.split_ratio <= 0 || !finite(options.collapse_ratio) ||
-      options.collapse_ratio < 0 || !finite(options.growth) || options.growth < 1 ||
-      !finite(options.max_faces_factor) || options.max_faces_factor <= 0)
-    throw InputError("remesh_scaffold: options out of range (need split_ratio > 0, collapse_ratio >= 0, "
-                     "growth >= 1, max_faces_factor > 0)");
+  validate_options(options, "remesh_scaffold: RemeshOptions");
   if (S.faces.size() > 0 && S.faces.cols() != 3) throw InputError("remesh_scaffold: S.faces is not m×3");
   const Eigen::Index N = n + S.points.rows();
   for (Eigen::Index f = 0; f < S.faces.rows(); ++f)

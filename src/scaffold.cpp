@@ -57,17 +57,25 @@ struct Box {
   double lo[2], hi[2];
 };
 
+}  // namespace
+
+void validate_options(const ScaffoldOptions& options, const std::string& name) {
+  // Upper bounds far above any useful value, below what overflows: a box 1e300 times the layout
+  // has an infinite area, and 2^30 samples a side overflow the point count.
+  require_option(options.box_scale > 1.0 && options.box_scale <= 1e6, name + ".box_scale", "must be in (1, 1e6]",
+                 options.box_scale);
+  require_option(options.samples_per_side >= 2 && options.samples_per_side <= 100000, name + ".samples_per_side",
+                 "must be in [2, 100000]", options.samples_per_side);
+  require_option(options.rho > 0.0, name + ".rho", "must be > 0 (infinity = no refinement)", options.rho);
+}
+
+namespace {
+
 std::string edge_name(int a, int b) { return std::to_string(a) + "-" + std::to_string(b); }
 
 void validate(const Eigen::MatrixX2d& UV, const std::vector<int>& loop, const std::vector<Eigen::Vector2d>& contain,
               const ScaffoldOptions& options) {
-  // Upper bounds far above any useful value, below what overflows: a box 1e300 times the layout
-  // has an infinite area, and 2^30 samples a side overflow the point count.
-  if (!(options.box_scale > 1.0 && options.box_scale <= 1e6))
-    throw InputError("scaffold: box_scale must be in (1, 1e6], got " + std::to_string(options.box_scale));
-  if (options.samples_per_side < 2 || options.samples_per_side > 100000)
-    throw InputError("scaffold: samples_per_side must be in [2, 100000], got " + std::to_string(options.samples_per_side));
-  if (!(options.rho > 0.0)) throw InputError("scaffold: rho must be > 0 (infinity = no refinement)");
+  validate_options(options, "scaffold: ScaffoldOptions");
   if (loop.size() < 3)
     throw InputError("scaffold: boundary loop needs at least 3 vertices, got " + std::to_string(loop.size()));
   for (int v : loop) {

@@ -416,6 +416,37 @@ struct Pipeline {
   }
 };
 
+// Every option up front, named as the user wrote it: a stage that runs only on some inputs (flip
+// removal, remeshing) would otherwise refuse its options on those alone, midway.
+void validate_options(const Options& options) {
+  require_option(options.time_limit_s >= 0, "Options::time_limit_s", "must be 0 (none) or positive", options.time_limit_s);
+  validate_options(options.init, "Options::init");
+  validate_options(options.similarity, "Options::similarity");
+  validate_options(options.scaffold, "Options::scaffold");
+  validate_options(options.flips, "Options::flips");
+  validate_options(options.remesh, "Options::remesh");
+  validate_options(options.sd, "Options::sd");
+  require_option(options.max_remesh_rounds >= 0, "Options::max_remesh_rounds", "must be 0 or more",
+                 options.max_remesh_rounds);
+  require_option(options.remesh_stall_rounds >= 0, "Options::remesh_stall_rounds", "must be 0 (never) or more",
+                 options.remesh_stall_rounds);
+  require_option(options.max_pull_iterations >= 1, "Options::max_pull_iterations", "must be 1 or more",
+                 options.max_pull_iterations);
+  for (const double strength : options.pull_strengths)
+    require_option(strength > 0 && std::isfinite(strength), "Options::pull_strengths", "must be positive and finite",
+                   strength);
+  // The routes' waypoints are all made before the first leg: a bound keeps them few.
+  require_option(options.pull_groups <= 1000, "Options::pull_groups", "must be at most 1000", options.pull_groups);
+  require_option(options.pull_path_steps <= 1000, "Options::pull_path_steps", "must be at most 1000",
+                 options.pull_path_steps);
+  for (const SdMethod method : options.pull_methods)
+    require_option(method == SdMethod::ProjectedNewton || method == SdMethod::Slim || method == SdMethod::Hybrid,
+                   "Options::pull_methods", "must hold ProjectedNewton, Slim or Hybrid", static_cast<int>(method));
+  for (const int scaf_iterations : options.restart_inits)
+    require_option(scaf_iterations >= -1, "Options::restart_inits", "must be SCAF iteration counts (-1 = to convergence)",
+                   scaf_iterations);
+}
+
 }  // namespace
 
 Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints,
@@ -423,24 +454,7 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
   validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
   validate_layout_range(V, F, constraints);
-  for (const double strength : options.pull_strengths)
-    if (!(strength > 0 && std::isfinite(strength)))
-      throw InputError("Options::pull_strengths must be positive and finite, got " + std::to_string(strength));
-  for (const int scaf_iterations : options.restart_inits)
-    if (scaf_iterations < -1)
-      throw InputError("Options::restart_inits must be SCAF iteration counts (-1 = to convergence), got " +
-                       std::to_string(scaf_iterations));
-  // The routes' waypoints are all made before the first leg: a bound keeps them few.
-  if (options.pull_groups > 1000 || options.pull_path_steps > 1000)
-    throw InputError("Options::pull_groups and pull_path_steps must be at most 1000, got " +
-                     std::to_string(options.pull_groups) + " and " + std::to_string(options.pull_path_steps));
-  if (options.max_remesh_rounds < 0)
-    throw InputError("Options::max_remesh_rounds must be 0 or more, got " + std::to_string(options.max_remesh_rounds));
-  if (!(options.time_limit_s >= 0)) {
-    std::ostringstream s;
-    s << "Options::time_limit_s must be 0 (none) or positive, got " << options.time_limit_s;
-    throw InputError(s.str());
-  }
+  validate_options(options);
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
   // A limit past the clock's range (about 292 years of nanoseconds from its epoch) is none: the
   // sum would overflow into the past and stop the run at once.

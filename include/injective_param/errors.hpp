@@ -5,6 +5,7 @@
 // algorithm on valid input is never an exception: it is reported in the returned result.
 #pragma once
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -13,5 +14,15 @@ namespace injective_param {
 struct InputError : std::runtime_error {
   explicit InputError(const std::string& what) : std::runtime_error(what) {}
 };
+
+// An option check: unless `ok`, InputError "NAME RULE, got VALUE" ("Options::sd.scaffold_weight
+// must be finite and >= 0, got -1e-07"): the option is named as the caller wrote it.
+template <class T>
+void require_option(bool ok, const std::string& name, const char* rule, const T& value) {
+  if (ok) return;
+  std::ostringstream s;
+  s << name << " " << rule << ", got " << value;
+  throw InputError(s.str());
+}
 
 }  // namespace injective_param

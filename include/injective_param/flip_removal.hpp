@@ -49,7 +49,8 @@
 //
 // Throws InputError when F is not m×3, an index is out of range, a face repeats a corner, rest
 // does not have one entry per face, a vertex of F has a non-finite position, or an option is out
-// of range (K < 1, lo <= 0, hi < lo, relaxation <= 0, momentum outside [0, 1)).
+// of range (validate_options names it: K < 1, lo <= 0, hi < lo, relaxation <= 0, momentum outside
+// [0, 1), a negative count).
 #pragma once
 
 #include <injective_param/detail/sparse_cholesky.hpp>
@@ -100,6 +101,23 @@ struct FlipRemovalOptions {
 StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, Eigen::MatrixX2d& X,
                         const std::vector<int>& fixed, const FlipRemovalOptions& options = {},
                         const StageControl& control = {});
+
+// InputError naming the first option out of range, as `name`.field (solve() checks its
+// Options::flips up front with it; remove_flips checks its own).
+inline void validate_options(const FlipRemovalOptions& o, const std::string& name) {
+  require_option(o.max_iterations >= 0, name + ".max_iterations", "must be >= 0", o.max_iterations);
+  require_option(o.stall_iterations >= 0, name + ".stall_iterations", "must be >= 0", o.stall_iterations);
+  require_option(o.distortion_bound >= 1.0, name + ".distortion_bound", "must be >= 1", o.distortion_bound);
+  require_option(o.relaxation > 0.0 && std::isfinite(o.relaxation), name + ".relaxation", "must be finite and > 0",
+                 o.relaxation);
+  require_option(o.momentum >= 0.0 && o.momentum < 1.0, name + ".momentum", "must be in [0, 1)", o.momentum);
+  require_option(o.min_singular_value > 0.0 && std::isfinite(o.min_singular_value), name + ".min_singular_value",
+                 "must be finite and > 0", o.min_singular_value);
+  require_option(o.max_singular_value >= o.min_singular_value, name + ".max_singular_value",
+                 "must be >= min_singular_value", o.max_singular_value);
+  require_option(o.untangle_sweeps >= 0, name + ".untangle_sweeps", "must be >= 0", o.untangle_sweeps);
+  require_option(o.winslow_rounds >= 0, name + ".winslow_rounds", "must be >= 0", o.winslow_rounds);
+}
 
 // ---------------------------------------------------------------------------------------------
 // Building blocks, public for tests.
@@ -187,11 +205,7 @@ namespace flip_removal_detail {
 inline void validate(const Eigen::MatrixXi& F, const RestShape& rest, const Eigen::MatrixX2d& X,
                      const std::vector<int>& fixed, const FlipRemovalOptions& options) {
   const Eigen::Index n = X.rows();
-  if (!(options.distortion_bound >= 1.0) || !(options.min_singular_value > 0.0) ||
-      !(options.max_singular_value >= options.min_singular_value) || !(options.relaxation > 0.0) ||
-      !(options.momentum >= 0.0 && options.momentum < 1.0))
-    throw InputError("remove_flips: options need distortion_bound >= 1, 0 < min_singular_value <= "
-                     "max_singular_value, relaxation > 0 and 0 <= momentum < 1");
+  validate_options(options, "remove_flips: FlipRemovalOptions");
   if (F.rows() > 0 && F.cols() != 3)
     throw InputError("remove_flips: F must have 3 columns, got " + std::to_string(F.cols()));
   if (rest.area.size() != F.rows() || static_cast<Eigen::Index>(rest.inverse_edges.size()) != F.rows())

@@ -24,6 +24,7 @@
 #include <Eigen/SparseLU>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace injective_param {
@@ -48,6 +49,18 @@ struct InitOptions {
   // where every later stage starts, and which cases end certified is chaotic in it.
   double relative_tolerance = 1e-5;
 };
+
+// InputError naming the first option out of range, as `name`.field (solve() checks Options::init
+// up front with it; initial_layout checks its own).
+inline void validate_options(const InitOptions& o, const std::string& name) {
+  const int weights = static_cast<int>(o.tutte.weights);
+  require_option(weights >= 0 && weights <= static_cast<int>(TutteWeights::MeanValue), name + ".tutte.weights",
+                 "must be Uniform or MeanValue", weights);
+  require_option(o.scaf_iterations >= -1, name + ".scaf_iterations", "must be -1 (to convergence) or more",
+                 o.scaf_iterations);
+  require_option(o.relative_tolerance >= 0 && std::isfinite(o.relative_tolerance), name + ".relative_tolerance",
+                 "must be finite and >= 0", o.relative_tolerance);
+}
 
 inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                                         const TutteOptions& options = {}) {
@@ -136,6 +149,7 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
 
 inline StageStats initial_layout(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, Eigen::MatrixX2d& UV,
                                  const InitOptions& options, SdOptions sd, const StageControl& control = {}) {
+  validate_options(options, "initial_layout: InitOptions");
   const auto start = StageControl::Clock::now();
   UV = tutte_embedding(V, F, options.tutte);
   StageStats stats;

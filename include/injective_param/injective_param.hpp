@@ -18,7 +18,9 @@
 // Result::success is true only when verify() certifies the final layout: globally injective
 // (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
-// input throws InputError. Including this header never pulls in CGAL.
+// input throws InputError before any work: the mesh, the constraints, and every option, named
+// as written ("Options::sd.scaffold_weight must be finite and > 0, got nan"), also those of
+// stages the input would not reach. Including this header never pulls in CGAL.
 // Same bits whatever the thread count, provided a threaded OpenBLAS runs on one thread
 // (openblas_set_num_threads(1)): that, and the malloc settings that spare large meshes their
 // page faults, are process-wide, so the program makes them (README, "Library"; the CLI does).

@@ -68,6 +68,8 @@
 
 #include <Eigen/Core>
 
+#include <string>
+
 namespace injective_param {
 
 struct RemeshOptions {
@@ -83,5 +85,9 @@ struct RemeshOptions {
 
 StageStats remesh_scaffold(const Eigen::MatrixX2d& UV, Scaffold& S, const RemeshOptions& options = {},
                            const StageControl& control = {});
+
+// InputError naming the first option out of range, as `name`.field (remesh_scaffold checks its
+// own; solve() checks Options::remesh up front).
+void validate_options(const RemeshOptions& options, const std::string& name);
 
 }  // namespace injective_param

@@ -37,6 +37,7 @@
 #include <Eigen/Core>
 
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace injective_param {
@@ -62,5 +63,9 @@ Scaffold build_scaffold(const Eigen::MatrixX2d& UV, const std::vector<int>& boun
 // std::invalid_argument if UV.rows() != S.num_mesh_vertices.
 Eigen::MatrixX2d union_positions(const Eigen::MatrixX2d& UV, const Scaffold& S);
 Eigen::MatrixXi union_faces(const Eigen::MatrixXi& F, const Scaffold& S);
+
+// InputError naming the first option out of range, as `name`.field (build_scaffold checks its
+// own; solve() checks Options::scaffold and Options::sd.scaffold up front).
+void validate_options(const ScaffoldOptions& options, const std::string& name);
 
 }  // namespace injective_param

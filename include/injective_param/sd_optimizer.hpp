@@ -326,6 +326,23 @@ struct SdOptions {
   SdProfile* profile = nullptr;                 // optional per-phase timings
 };
 
+// InputError naming the first option out of range, as `name`.field (the SD stages check their
+// own; solve() checks Options::sd up front).
+inline void validate_options(const SdOptions& o, const std::string& name) {
+  const int method = static_cast<int>(o.method);
+  require_option(method >= 0 && method <= static_cast<int>(SdMethod::Hybrid), name + ".method",
+                 "must be ProjectedNewton, Slim or Hybrid", method);
+  require_option(o.max_iterations >= 0, name + ".max_iterations", "must be >= 0", o.max_iterations);
+  require_option(o.relative_tolerance >= 0 && std::isfinite(o.relative_tolerance), name + ".relative_tolerance",
+                 "must be finite and >= 0", o.relative_tolerance);
+  require_option(o.scaffold_weight > 0 && std::isfinite(o.scaffold_weight), name + ".scaffold_weight",
+                 "must be finite and > 0", o.scaffold_weight);
+  require_option(o.hybrid_switch >= 0 && std::isfinite(o.hybrid_switch), name + ".hybrid_switch",
+                 "must be finite and >= 0", o.hybrid_switch);
+  require_option(o.pcg_iterations >= 0, name + ".pcg_iterations", "must be >= 0", o.pcg_iterations);
+  validate_options(o.scaffold, name + ".scaffold");
+}
+
 namespace sd_detail {
 
 // Shewchuk's static filter for orient2d: true only when the float determinant is certainly
@@ -717,6 +734,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   const int n = static_cast<int>(UV.rows());
   if (V.rows() != n) throw InputError("sd_optimizer: V and UV have different numbers of rows");
   if (V.cols() != 3) throw InputError("sd_optimizer: V must have 3 columns, has " + std::to_string(V.cols()));
+  validate_options(options, std::string(stage) + ": SdOptions");
   for (int v : fixed)
     if (v < 0 || v >= n) throw InputError("sd_optimizer: fixed vertex " + std::to_string(v) + " out of range");
   if (pull)

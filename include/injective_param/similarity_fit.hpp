@@ -37,8 +37,15 @@ struct SimilarityFitOptions {
   double min_relative_scale = 0.5;
 };
 
+// InputError naming the option out of range, as `name`.field.
+inline void validate_options(const SimilarityFitOptions& o, const std::string& name) {
+  require_option(o.min_relative_scale >= 0 && o.min_relative_scale <= 1, name + ".min_relative_scale",
+                 "must be in [0, 1]", o.min_relative_scale);
+}
+
 inline Similarity fit_similarity(const Eigen::MatrixX2d& UV, const ConstraintMap& constraints,
                                  const SimilarityFitOptions& options = {}) {
+  validate_options(options, "fit_similarity: SimilarityFitOptions");
   using C = std::complex<double>;
   Similarity T;
   for (const auto& [v, target] : constraints)
