@@ -55,6 +55,9 @@ std::string to_json(const Result& result) {
   std::ostringstream o;
   o << "{\n  \"success\": " << (result.success ? "true" : "false")
     << ",\n  \"message\": " << json_string(result.message)
+    << ",\n  \"warnings\": [";
+  for (size_t i = 0; i < result.warnings.size(); ++i) o << (i ? ", " : "") << json_string(result.warnings[i]);
+  o << "]"
     << ",\n  \"seconds\": " << json_number(result.seconds)
     << ",\n  \"initial_energy\": " << json_number(result.initial_energy)
     << ",\n  \"energy\": " << json_number(result.energy)

@@ -409,10 +409,14 @@ struct Pipeline {
     const std::vector<int> constrained = constrained_vertices();
 
     // 7. lower the distortion with the constrained vertices fixed, staying injective.
+    const bool expired_before = control.expired();
     control.report("sd_optimizer", 0);
     record(minimize_symmetric_dirichlet(V, F, UV, constrained, options.sd, control));
     control.report("sd_optimizer", 1);
-    return finish(UV, control.expired() ? "time limit reached during distortion optimization" : "", start);
+    return finish(UV, expired_before     ? "time limit reached before distortion optimization"
+                      : control.expired() ? "time limit reached during distortion optimization"
+                                          : "",
+                  start);
   }
 };
 
@@ -451,7 +455,7 @@ void validate_options(const Options& options) {
 
 Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints,
              const Options& options) {
-  validate_disk_mesh(V, F);
+  std::vector<std::string> warnings = validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
   validate_layout_range(V, F, constraints);
   validate_options(options);
@@ -468,7 +472,9 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
                                                                                           double fraction) {
       options.progress(Progress{stage, fraction, pipeline.attempt, attempts});
     };
-  return pipeline.run();
+  Result result = pipeline.run();
+  result.warnings = std::move(warnings);
+  return result;
 }
 
 Result solve(Mesh& mesh, const ConstraintMap& constraints, const Options& options) {

@@ -415,6 +415,18 @@ TEST_CASE("solve: the three entry points agree and runs are deterministic", "[so
   CHECK(texcoords(mesh) == first.uv);
 }
 
+TEST_CASE("solve: warnings about the input reach the Result", "[solve]") {
+  const Example e = load("saddle.obj");
+  Eigen::MatrixXd V(e.data.V.rows() + 1, 3);
+  V << e.data.V, Eigen::RowVector3d(5, 5, 5);  // a vertex of no face
+  const Result result = solve(V, e.data.F, ConstraintMap{});
+  REQUIRE(result.success);
+  REQUIRE(result.warnings.size() == 1);
+  CHECK_THAT(result.warnings[0], Catch::Contains("1 vertex(es) belong to no face (first: vertex " + std::to_string(V.rows() - 1)));
+  CHECK(result.uv.row(V.rows() - 1) == Eigen::RowVector2d(0, 0));
+  CHECK(solve(e.data.V, e.data.F, ConstraintMap{}).warnings.empty());
+}
+
 TEST_CASE("solve: a mesh with deleted elements not garbage-collected is refused, not guessed at", "[solve]") {
   const Example e = load("saddle.obj");
   Mesh mesh = build_mesh(e.data.V, e.data.F);

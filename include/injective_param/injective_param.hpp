@@ -110,6 +110,7 @@ struct Options {
 struct Result {
   bool success = false;        // certified: injective and every constraint met
   std::string message;         // what happened, or what is left when success is false
+  std::vector<std::string> warnings;  // about the input, e.g. vertices of no face (set to (0, 0))
   Eigen::MatrixX2d uv;         // the best layout found, n×2 (also on failure)
   Certificate certificate;     // verify() of uv
   std::vector<int> folded_constraints;  // constrained vertices with a flipped or degenerate
