@@ -1,8 +1,9 @@
 #include <injective_param/mesh.hpp>
 
+#include <injective_param/detail/quiet_openmesh.hpp>
+
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <Eigen/Geometry>
-#include <OpenMesh/Core/System/omstream.hh>
 
 #include <algorithm>
 #include <array>
@@ -85,11 +86,7 @@ Mesh build_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   Mesh mesh;
   mesh.reserve(V.rows(), 3 * F.rows(), F.rows());
   // OpenMesh prints "complex edge" for each refused face; we throw a better message instead.
-  struct QuietOpenMesh {
-    bool was_enabled = omerr().is_enabled();
-    QuietOpenMesh() { omerr().disable(); }
-    ~QuietOpenMesh() { if (was_enabled) omerr().enable(); }
-  } quiet;
+  const detail::QuietOpenMesh quiet;
   std::vector<Mesh::VertexHandle> handles(V.rows());
   for (Eigen::Index i = 0; i < V.rows(); ++i)
     handles[i] = mesh.add_vertex(Mesh::Point(V(i, 0), V(i, 1), V(i, 2)));

@@ -409,8 +409,8 @@ Scaffold build_scaffold(const Eigen::MatrixX2d& UV, const std::vector<int>& boun
 
 Eigen::MatrixX2d union_positions(const Eigen::MatrixX2d& UV, const Scaffold& S) {
   if (UV.rows() != S.num_mesh_vertices)
-    throw std::invalid_argument("union_positions: UV has " + std::to_string(UV.rows()) +
-                                " rows, the scaffold was built for " + std::to_string(S.num_mesh_vertices));
+    throw InputError("union_positions: UV has " + std::to_string(UV.rows()) + " rows, the scaffold was built for " +
+                     std::to_string(S.num_mesh_vertices));
   Eigen::MatrixX2d X(UV.rows() + S.points.rows(), 2);
   X.topRows(UV.rows()) = UV;
   X.bottomRows(S.points.rows()) = S.points;
@@ -418,7 +418,12 @@ Eigen::MatrixX2d union_positions(const Eigen::MatrixX2d& UV, const Scaffold& S) 
 }
 
 Eigen::MatrixXi union_faces(const Eigen::MatrixXi& F, const Scaffold& S) {
-  if (F.rows() > 0 && F.cols() != 3) throw std::invalid_argument("union_faces: F must have 3 columns");
+  if (F.rows() > 0 && F.cols() != 3) throw InputError("union_faces: F must have 3 columns");
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (F(f, c) < 0 || F(f, c) >= S.num_mesh_vertices)
+        throw InputError("union_faces: face " + std::to_string(f) + " has vertex " + std::to_string(F(f, c)) +
+                         ", outside the scaffold's " + std::to_string(S.num_mesh_vertices) + " mesh vertices");
   Eigen::MatrixXi G(F.rows() + S.faces.rows(), 3);
   if (F.rows() > 0) G.topRows(F.rows()) = F;
   G.bottomRows(S.faces.rows()) = S.faces;

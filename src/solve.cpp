@@ -491,6 +491,9 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::Ve
   ConstraintMap constraints;
   for (Eigen::Index j = 0; j < b.size(); ++j) {
     const Eigen::Vector2d target = bc.row(j).transpose();
+    if (!target.allFinite())  // before the comparison below, which NaN would fail
+      throw InputError("row " + std::to_string(j) + " of bc (the target of vertex " + std::to_string(b(j)) +
+                       ") is not finite");
     const auto [it, inserted] = constraints.emplace(b(j), target);
     if (!inserted && it->second != target)
       throw InputError("vertex " + std::to_string(b(j)) + " is constrained twice, to different targets (rows of bc)");

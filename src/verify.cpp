@@ -417,6 +417,10 @@ Certificate verify(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eig
     throw InputError("verify: V has " + std::to_string(V.rows()) + " rows but UV has " +
                      std::to_string(UV.rows()));
   if (V.cols() != 3) throw InputError("verify: V must have 3 columns, got " + std::to_string(V.cols()));
+  for (Eigen::Index v = 0; v < V.rows(); ++v)  // the energy's rest shapes
+    if (!V.row(v).allFinite()) throw InputError("verify: vertex " + std::to_string(v) + " of V is not finite");
+  require_option(options.constraint_tolerance >= 0 && std::isfinite(options.constraint_tolerance),
+                 "VerifyOptions::constraint_tolerance", "must be finite and >= 0", options.constraint_tolerance);
   validate_faces(F, UV.rows());
   validate_constraints(constraints, UV.rows());
   const Layout layout = make_layout(F, UV);

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/verify.hpp>
@@ -78,6 +79,8 @@ TEST_CASE("Tutte mean-value weights stay finite at a corner of nearly 180 degree
 
   V(2, 1) = 0;  // exactly on the edge: no weight exists, and tutte_embedding says so
   REQUIRE_THROWS_WITH(tutte_embedding(V, F), Catch::Contains("face 0") && Catch::Contains("straight angle at vertex 2"));
+  V(2, 1) = std::nan("");  // not a straight angle: not a number
+  REQUIRE_THROWS_WITH(tutte_embedding(V, F), Catch::Contains("vertex 2 is not finite"));
 }
 
 TEST_CASE("Tutte embedding of a non-disk is an input error", "[init]") {

@@ -289,6 +289,12 @@ TEST_CASE("scaffold is deterministic", "[scaffold]") {
 TEST_CASE("scaffold refuses a box whose area overflows double instead of refining forever", "[scaffold]") {
   const Layout P = star_layout(6);
   CHECK_THROWS_WITH(build_scaffold(P.UV, P.loop, {Eigen::Vector2d(1e200, 0)}), Catch::Contains("overflows double"));
+  // The union helpers refuse what does not fit the scaffold, as InputError.
+  const Scaffold S = build_scaffold(P.UV, P.loop, {});
+  CHECK_THROWS_AS(union_positions(P.UV.topRows(P.UV.rows() - 1), S), InputError);
+  Eigen::MatrixXi F(1, 3);
+  F << 0, 1, static_cast<int>(P.UV.rows());
+  CHECK_THROWS_WITH(union_faces(F, S), Catch::Contains("union_faces: face 0 has vertex " + std::to_string(P.UV.rows())));
 }
 
 TEST_CASE("scaffold rejects a boundary that is not a simple CCW polygon", "[scaffold]") {

@@ -452,6 +452,8 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   Eigen::MatrixX2d bc(2, 2);
   bc << 0, 0, 1, 1;
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, b, bc), Catch::Contains("vertex 3"));
+  bc << std::nan(""), 0, std::nan(""), 0;  // NaN targets are not "two different targets"
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, b, bc), Catch::Contains("row 0 of bc (the target of vertex 3) is not finite"));
   // Options whose size alone would exhaust time or memory before any deadline is looked at.
   const ConstraintMap one{{0, {0, 0}}};
   Options huge;

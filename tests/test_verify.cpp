@@ -139,6 +139,10 @@ TEST_CASE("verify: an energy beyond double is +inf, not NaN, and the layout stil
   Eigen::MatrixX2d UV = g.UV;
   UV(4, 0) = std::numeric_limits<double>::quiet_NaN();
   CHECK(std::isnan(verify(g.V, g.F, UV, {}).sd_energy));
+  Eigen::MatrixXd V = g.V;
+  V(2, 1) = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_WITH(verify(V, g.F, g.UV, {}), Contains("vertex 2 of V is not finite"));
+  CHECK_THROWS_WITH(verify(g.V, g.F, g.UV, {}, VerifyOptions{-1}), Contains("constraint_tolerance must be finite and >= 0"));
 }
 
 TEST_CASE("verify counts a triangle flipped by moving a vertex across an edge", "[verify]") {

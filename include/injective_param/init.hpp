@@ -66,6 +66,8 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
                                         const TutteOptions& options = {}) {
   const int n = static_cast<int>(V.rows());
   if (V.cols() != 3) throw InputError("Tutte embedding: V must have 3 columns, has " + std::to_string(V.cols()));
+  for (Eigen::Index v = 0; v < V.rows(); ++v)  // its weights would otherwise call a NaN angle straight
+    if (!V.row(v).allFinite()) throw InputError("Tutte embedding: vertex " + std::to_string(v) + " is not finite");
   const Topology topology = analyze_topology(F, n);
   if (!topology.is_disk()) throw InputError("Tutte embedding needs a disk: " + topology.why_not_disk());
   const std::vector<int>& loop = topology.boundary_loops.front();

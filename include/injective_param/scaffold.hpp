@@ -60,7 +60,7 @@ Scaffold build_scaffold(const Eigen::MatrixX2d& UV, const std::vector<int>& boun
                         const std::vector<Eigen::Vector2d>& contain, const ScaffoldOptions& options = {});
 
 // [UV; S.points] and [F; S.faces]: the union P ∪ S as one triangulation. union_positions throws
-// std::invalid_argument if UV.rows() != S.num_mesh_vertices.
+// InputError if UV.rows() != S.num_mesh_vertices; union_faces if F has an index outside it.
 Eigen::MatrixX2d union_positions(const Eigen::MatrixX2d& UV, const Scaffold& S);
 Eigen::MatrixXi union_faces(const Eigen::MatrixXi& F, const Scaffold& S);
 
