@@ -1,10 +1,10 @@
-#include <cmath>
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/verify.hpp>
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <filesystem>
 
 using namespace injective_param;
