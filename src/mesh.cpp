@@ -1,9 +1,8 @@
 #include <injective_param/mesh.hpp>
 
-#include <injective_param/detail/quiet_openmesh.hpp>
-
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <Eigen/Geometry>
+#include <OpenMesh/Core/System/omstream.hh>
 
 #include <algorithm>
 #include <array>
@@ -86,7 +85,11 @@ Mesh build_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   Mesh mesh;
   mesh.reserve(V.rows(), 3 * F.rows(), F.rows());
   // OpenMesh prints "complex edge" for each refused face; we throw a better message instead.
-  const detail::QuietOpenMesh quiet;
+  struct QuietOpenMesh {
+    bool was_enabled = omerr().is_enabled();
+    QuietOpenMesh() { omerr().disable(); }
+    ~QuietOpenMesh() { if (was_enabled) omerr().enable(); }
+  } quiet;
   std::vector<Mesh::VertexHandle> handles(V.rows());
   for (Eigen::Index i = 0; i < V.rows(); ++i)
     handles[i] = mesh.add_vertex(Mesh::Point(V(i, 0), V(i, 1), V(i, 2)));
@@ -153,10 +156,10 @@ Eigen::MatrixX2d texcoords(const Mesh& mesh) {
 
 void set_texcoords(Mesh& mesh, const Eigen::MatrixX2d& UV) {
   require_no_deleted_elements(mesh);
-  if (!mesh.has_vertex_texcoords2D()) mesh.request_vertex_texcoords2D();  // released by the caller
   if (UV.rows() != static_cast<Eigen::Index>(mesh.n_vertices()))
     throw InputError("UV has " + std::to_string(UV.rows()) + " rows, mesh has " +
                      std::to_string(mesh.n_vertices()) + " vertices");
+  if (!mesh.has_vertex_texcoords2D()) mesh.request_vertex_texcoords2D();  // released by the caller
   for (const auto vh : mesh.vertices())
     mesh.set_texcoord2D(vh, Mesh::TexCoord2D(UV(vh.idx(), 0), UV(vh.idx(), 1)));
 }

@@ -5,7 +5,6 @@
 #include <injective_param/remesh.hpp>
 #include <injective_param/verify.hpp>
 
-#include <injective_param/detail/quiet_openmesh.hpp>
 #include <injective_param/errors.hpp>
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
@@ -81,7 +80,6 @@ class Remesher {
       m_.property(uid_, v) = static_cast<int>(i);
       vh[static_cast<std::size_t>(i)] = v;
     }
-    const detail::QuietOpenMesh quiet;  // a refused face is the InputError below
     for (Eigen::Index f = 0; f < F.rows(); ++f) {
       const int a = F(f, 0), b = F(f, 1), c = F(f, 2);
       const FH fh = (a == b || b == c || a == c)

@@ -60,10 +60,11 @@ struct Box {
 }  // namespace
 
 void validate_options(const ScaffoldOptions& options, const std::string& name) {
-  // Upper bounds far above any useful value, below what overflows: a box 1e300 times the layout
-  // has an infinite area, and 2^30 samples a side overflow the point count.
-  require_option(options.box_scale > 1.0 && options.box_scale <= 1e6, name + ".box_scale", "must be in (1, 1e6]",
-                 options.box_scale);
+  // Bounds far beyond any useful value, short of what breaks: a box a hair larger than the layout
+  // leaves no margin to rounding, one 1e300 times it has an infinite area, and 2^30 samples a side
+  // overflow the point count.
+  require_option(options.box_scale >= 1.001 && options.box_scale <= 1e6, name + ".box_scale",
+                 "must be in [1.001, 1e6]", options.box_scale);
   require_option(options.samples_per_side >= 2 && options.samples_per_side <= 100000, name + ".samples_per_side",
                  "must be in [2, 100000]", options.samples_per_side);
   require_option(options.rho > 0.0, name + ".rho", "must be > 0 (infinity = no refinement)", options.rho);

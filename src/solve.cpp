@@ -422,7 +422,7 @@ struct Pipeline {
 
 // Every option up front, named as the user wrote it: a stage that runs only on some inputs (flip
 // removal, remeshing) would otherwise refuse its options on those alone, midway.
-void validate_options(const Options& options) {
+void validate_solve_options(const Options& options) {
   require_option(options.time_limit_s >= 0, "Options::time_limit_s", "must be 0 (none) or positive", options.time_limit_s);
   validate_options(options.init, "Options::init");
   validate_options(options.similarity, "Options::similarity");
@@ -455,10 +455,10 @@ void validate_options(const Options& options) {
 
 Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints,
              const Options& options) {
+  validate_solve_options(options);  // first: it is cheap
   std::vector<std::string> warnings = validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
   validate_layout_range(V, F, constraints);
-  validate_options(options);
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
   // A limit past the clock's range (about 292 years of nanoseconds from its epoch) is none: the
   // sum would overflow into the past and stop the run at once.

@@ -461,7 +461,7 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("pull_path_steps must be at most 1000"));
   huge = Options{};
   huge.scaffold.box_scale = 1e300;
-  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("box_scale must be in (1, 1e6]"));
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("box_scale must be in [1.001, 1e6]"));
   huge = Options{};
   huge.scaffold.samples_per_side = 1 << 30;
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("samples_per_side must be in [2, 100000]"));
@@ -476,14 +476,15 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   };
   refused([](Options& o) { o.flips.momentum = 1; }, "Options::flips.momentum must be in [0, 1), got 1");
   refused([](Options& o) { o.remesh.growth = 0.5; }, "Options::remesh.growth must be finite and >= 1, got 0.5");
-  refused([](Options& o) { o.sd.scaffold_weight = std::nan(""); }, "Options::sd.scaffold_weight must be finite and > 0");
+  refused([](Options& o) { o.sd.scaffold_weight = std::nan(""); }, "Options::sd.scaffold_weight must be finite and >= 0, got nan");
   refused([](Options& o) { o.sd.scaffold.rho = -1e-7; }, "Options::sd.scaffold.rho must be > 0 (infinity = no refinement), got -1e-07");
   refused([](Options& o) { o.scaffold.rho = -1; }, "Options::scaffold.rho must be > 0");
   refused([](Options& o) { o.sd.method = static_cast<SdMethod>(7); }, "Options::sd.method must be ProjectedNewton, Slim or Hybrid, got 7");
   refused([](Options& o) { o.pull_methods = {static_cast<SdMethod>(-1)}; }, "Options::pull_methods must hold");
   refused([](Options& o) { o.init.scaf_iterations = -2; }, "Options::init.scaf_iterations must be -1 (to convergence) or more, got -2");
   refused([](Options& o) { o.init.tutte.weights = static_cast<TutteWeights>(5); }, "Options::init.tutte.weights must be Uniform or MeanValue");
-  refused([](Options& o) { o.similarity.min_relative_scale = 1e300; }, "Options::similarity.min_relative_scale must be in [0, 1]");
+  refused([](Options& o) { o.similarity.min_relative_scale = -0.5; }, "Options::similarity.min_relative_scale must be finite and >= 0, got -0.5");
+  refused([](Options& o) { o.scaffold.box_scale = 1.0000001; }, "Options::scaffold.box_scale must be in [1.001, 1e6], got 1.0000001");
   refused([](Options& o) { o.remesh_stall_rounds = -1; }, "Options::remesh_stall_rounds must be 0 (never) or more, got -1");
   refused([](Options& o) { o.max_pull_iterations = 0; }, "Options::max_pull_iterations must be 1 or more, got 0");
   refused([](Options& o) { o.sd.relative_tolerance = std::nan(""); }, "Options::sd.relative_tolerance must be finite and >= 0");

@@ -49,8 +49,8 @@
 //
 // Throws InputError when F is not m×3, an index is out of range, a face repeats a corner, rest
 // does not have one entry per face, a vertex of F has a non-finite position, or an option is out
-// of range (validate_options names it: K < 1, lo <= 0, hi < lo, relaxation <= 0, momentum outside
-// [0, 1), a negative count).
+// of range (validate_options names it: K < 1, lo <= 0 or not finite, hi < lo, relaxation <= 0 or
+// not finite, momentum outside [0, 1), a negative count).
 #pragma once
 
 #include <injective_param/detail/sparse_cholesky.hpp>
@@ -747,6 +747,7 @@ inline StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, 
     std::vector<char> is_fixed(X.rows(), 0);
     for (int v : fixed) is_fixed[v] = 1;
     detail::untangle_locally(F, X, is_fixed, options.untangle_sweeps, control);
+    stats.stopped_by_time = control.expired();
   }
   if (!stats.stopped_by_time && options.winslow_rounds > 0) {
     const int left = detail::untangle_winslow(F, fit, rest, scale, X, options.winslow_rounds, control);

@@ -10,8 +10,9 @@
 //   stats = initial_layout(V, F, UV, opts, sd, control)   step 1 of the pipeline: UV = Tutte,
 //                                      then opts.scaf_iterations of free-boundary SCAF
 //                                      (sd_optimizer.hpp), which keeps it globally injective.
-// Throws InputError unless (V, F) is a topological disk (see mesh.hpp), and for a corner of
-// exactly 180° (a face of zero area, which validate_disk_mesh refuses).
+// Throws InputError unless (V, F) is a topological disk (see mesh.hpp), for V not n×3 or not
+// finite, for a corner of exactly 180° (a face of zero area, which validate_disk_mesh refuses),
+// and (initial_layout) for InitOptions out of range (validate_options).
 #pragma once
 
 #include <injective_param/detail/sparse_cholesky.hpp>

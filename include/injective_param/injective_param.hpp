@@ -19,7 +19,7 @@
 // (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
 // input throws InputError before any work: the mesh, the constraints, and every option, named
-// as written ("Options::sd.scaffold_weight must be finite and > 0, got nan"), also those of
+// as written ("Options::sd.scaffold_weight must be finite and >= 0, got nan"), also those of
 // stages the input would not reach. Including this header never pulls in CGAL.
 // Same bits whatever the thread count, provided a threaded OpenBLAS runs on one thread
 // (openblas_set_num_threads(1)): that, and the malloc settings that spare large meshes their
@@ -69,7 +69,7 @@ struct Options {
                                 // in rounds after such a round (camel-patch2.boundary.1, which the
                                 // pulls then certify instead, energy +4%); those rounds took 7% of
                                 // the run's time
-  int max_pull_iterations = 1000;  // when the jump to the targets fails: SCAF iterations pulling
+  int max_pull_iterations = 1000;  // (>= 1) when the jump to the targets fails: SCAF iterations pulling
                                    // the constrained vertices there through injective layouts
                                    // (a pull also stops when it stalls)
   std::vector<double> pull_strengths = {1, 10, 100};  // the pull's share of the objective,

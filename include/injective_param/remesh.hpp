@@ -18,7 +18,8 @@
 //     combinatorial orientation (kept even where the geometry is flipped).
 //   Throws InputError when UV does not have n rows, S.faces has an index out of range or cannot be
 //   built into a manifold halfedge mesh, the box rows are not first, or an option is out of range
-//   (split_ratio <= 0, collapse_ratio < 0, growth < 1, max_faces_factor <= 0, or not finite).
+//   (validate_options: split_ratio <= 0, collapse_ratio < 0, growth < 1, max_faces_factor <= 0, or
+//   not finite; a negative pass or iteration count).
 //   A layout with a non-finite corner in S is left untouched (those triangles count as flipped).
 // Stats: stage "remesh"; iterations = completed rounds; history = S's face count after each round;
 //   flips_before/after = S's triangles with non-positive signed area (exact predicate) in the

@@ -123,8 +123,9 @@ inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixX
 // Minimization (SCAF, Jiang–Schaefer–Panozzo 2017), implemented below.
 //
 //   stats = minimize_symmetric_dirichlet(V, F, UV, fixed, opts, control)
-//       V, F    the disk mesh (3D rest shape). Throws InputError if it is not a disk, if V and UV
-//               differ in rows, or if a fixed id is out of range.
+//       V, F    the disk mesh (3D rest shape). Throws InputError if it is not a disk, if F has an
+//               index out of range, if V is not n×3 with n = UV rows, if a fixed (or pulled) id
+//               is out of range, or if an option is (validate_options).
 //       UV      n×2, globally injective on entry; on return a layout of lower (never higher)
 //               SD energy that is still globally injective (every accepted step leaves every
 //               triangle of P ∪ S positive under a certified floating-point orientation filter).
@@ -335,8 +336,8 @@ inline void validate_options(const SdOptions& o, const std::string& name) {
   require_option(o.max_iterations >= 0, name + ".max_iterations", "must be >= 0", o.max_iterations);
   require_option(o.relative_tolerance >= 0 && std::isfinite(o.relative_tolerance), name + ".relative_tolerance",
                  "must be finite and >= 0", o.relative_tolerance);
-  require_option(o.scaffold_weight > 0 && std::isfinite(o.scaffold_weight), name + ".scaffold_weight",
-                 "must be finite and > 0", o.scaffold_weight);
+  require_option(o.scaffold_weight >= 0 && std::isfinite(o.scaffold_weight), name + ".scaffold_weight",
+                 "must be finite and >= 0", o.scaffold_weight);
   require_option(o.hybrid_switch >= 0 && std::isfinite(o.hybrid_switch), name + ".hybrid_switch",
                  "must be finite and >= 0", o.hybrid_switch);
   require_option(o.pcg_iterations >= 0, name + ".pcg_iterations", "must be >= 0", o.pcg_iterations);

@@ -33,14 +33,14 @@ struct SimilarityFitOptions {
   // The least-squares scale is the targets' spread over the layout's times their correlation,
   // ~0 when targets are uncorrelated with the layout (e.g. two vertices swapped, two pinned):
   // P0 would shrink to a dot inside a scaffold sized for the targets. Keep at least this
-  // fraction of the spread ratio.
+  // fraction of the spread ratio (finite, >= 0).
   double min_relative_scale = 0.5;
 };
 
 // InputError naming the option out of range, as `name`.field.
 inline void validate_options(const SimilarityFitOptions& o, const std::string& name) {
-  require_option(o.min_relative_scale >= 0 && o.min_relative_scale <= 1, name + ".min_relative_scale",
-                 "must be in [0, 1]", o.min_relative_scale);
+  require_option(o.min_relative_scale >= 0 && std::isfinite(o.min_relative_scale), name + ".min_relative_scale",
+                 "must be finite and >= 0", o.min_relative_scale);
 }
 
 inline Similarity fit_similarity(const Eigen::MatrixX2d& UV, const ConstraintMap& constraints,

@@ -15,8 +15,8 @@
 // Cost O(n log n) (sorting plus box intersection), plus the pairs of boxes that overlap.
 //
 // Throws InputError for malformed input: F not m×3, an index out of range of UV, a face with a
-// repeated corner, V not n×3 with n = UV rows, a constraint index out of range or a non-finite
-// constraint target. A NaN or infinite UV is not an input error: it makes the layout uncertified.
+// repeated corner, V not n×3 with n = UV rows or not finite, a constraint index out of range, a
+// non-finite constraint target, or a constraint_tolerance that is negative or not finite. A NaN or infinite UV is not an input error: it makes the layout uncertified.
 #pragma once
 
 #include <injective_param/mesh.hpp>
