@@ -1248,7 +1248,7 @@ std::string temporary_name_in(const std::filesystem::path& directory) {
   return (directory / name).string();
 }
 
-// write() until everything is written; errno of the failure, or 0.
+// write() until everything is written; errno of the failure, or 0. The descriptor stays open.
 int write_all(int fd, const std::string& content) {
   std::size_t done = 0;
   while (done < content.size()) {
@@ -1263,6 +1263,12 @@ int write_all(int fd, const std::string& content) {
     done += static_cast<std::size_t>(n);
   }
   return 0;
+}
+
+// write_all, then close: errno of the first failure, or 0 (a full disk may show only at close).
+int write_and_close(int fd, const std::string& content) {
+  const int error = write_all(fd, content);
+  return ::close(fd) != 0 && error == 0 ? errno : error;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1377,9 +1383,7 @@ void write_in_place(const std::string& path, const std::string& content, int ext
   const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC | O_NONBLOCK | extra_flags);
   if (fd < 0) fail(cannot_write, errno == ENXIO ? "it is a FIFO that no process reads" : std::strerror(errno));
   ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
-  int error = write_all(fd, content);
-  if (::close(fd) != 0 && error == 0) error = errno;
-  if (error) fail(cannot_write, std::strerror(error));
+  if (const int error = write_and_close(fd, content)) fail(cannot_write, std::strerror(error));
 }
 
 }  // namespace
@@ -1423,8 +1427,7 @@ void write_text_file(const std::string& path, const std::string& content) {
     if (::geteuid() == 0) [[maybe_unused]] const int ignored = ::fchown(fd, st.st_uid, st.st_gid);
     ::fchmod(fd, st.st_mode & 0777);
   }
-  int error = write_all(fd, content);
-  if (::close(fd) != 0 && error == 0) error = errno;  // a full disk may show only here
+  const int error = write_and_close(fd, content);
   std::error_code ignored;
   if (error != 0) {
     fs::remove(temporary, ignored);

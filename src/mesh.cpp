@@ -63,19 +63,25 @@ std::string face_string(const Eigen::MatrixXi& F, Eigen::Index f) {
   return s.str();
 }
 
-void check_shapes(const Eigen::MatrixXd* V, const Eigen::MatrixXi& F, int num_vertices) {
-  if (V && V->cols() != 3) throw InputError("vertex matrix must have 3 columns, has " + std::to_string(V->cols()));
-  if (num_vertices == 0) throw InputError("mesh has no vertices");
-  if (F.rows() == 0) throw InputError("mesh has no faces");
-  if (F.cols() != 3) throw InputError("face matrix must have 3 columns, has " + std::to_string(F.cols()));
+// F is m×3 (when not empty) and indexes [0, num_vertices), face by face: what any use of F
+// needs first. A mesh also needs each face's corners distinct; a topology does not.
+void check_faces(const Eigen::MatrixXi& F, int num_vertices, bool distinct_corners) {
+  if (F.rows() > 0 && F.cols() != 3) throw InputError("face matrix must have 3 columns, has " + std::to_string(F.cols()));
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     for (int c = 0; c < 3; ++c)
       if (F(f, c) < 0 || F(f, c) >= num_vertices)
         throw InputError(face_string(F, f) + ": vertex index " + std::to_string(F(f, c)) +
                          " out of range (mesh has " + std::to_string(num_vertices) + " vertices)");
-    if (F(f, 0) == F(f, 1) || F(f, 1) == F(f, 2) || F(f, 0) == F(f, 2))
+    if (distinct_corners && (F(f, 0) == F(f, 1) || F(f, 1) == F(f, 2) || F(f, 0) == F(f, 2)))
       throw InputError(face_string(F, f) + " repeats a vertex");
   }
+}
+
+void check_shapes(const Eigen::MatrixXd* V, const Eigen::MatrixXi& F, int num_vertices) {
+  if (V && V->cols() != 3) throw InputError("vertex matrix must have 3 columns, has " + std::to_string(V->cols()));
+  if (num_vertices == 0) throw InputError("mesh has no vertices");
+  if (F.rows() == 0) throw InputError("mesh has no faces");
+  check_faces(F, num_vertices, true);
 }
 
 }  // namespace
@@ -175,12 +181,7 @@ std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices) 
 Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices) {
   // The one check every caller needs before indexing by F (the SD optimizer and the Tutte
   // embedding start here): an empty F, or faces with repeated corners, still have a topology.
-  if (F.rows() > 0 && F.cols() != 3) throw InputError("face matrix must have 3 columns, has " + std::to_string(F.cols()));
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int c = 0; c < 3; ++c)
-      if (F(f, c) < 0 || F(f, c) >= num_vertices)
-        throw InputError(face_string(F, f) + ": vertex index " + std::to_string(F(f, c)) + " out of range (mesh has " +
-                         std::to_string(num_vertices) + " vertices)");
+  check_faces(F, num_vertices, false);
   Topology t;
   t.num_vertices = num_vertices;
   t.num_faces = static_cast<int>(F.rows());

@@ -444,8 +444,8 @@ void validate_solve_options(const Options& options) {
   require_option(options.pull_path_steps <= 1000, "Options::pull_path_steps", "must be at most 1000",
                  options.pull_path_steps);
   for (const SdMethod method : options.pull_methods)
-    require_option(method == SdMethod::ProjectedNewton || method == SdMethod::Slim || method == SdMethod::Hybrid,
-                   "Options::pull_methods", "must hold ProjectedNewton, Slim or Hybrid", static_cast<int>(method));
+    require_option(is_sd_method(method), "Options::pull_methods", "must hold ProjectedNewton, Slim or Hybrid",
+                   static_cast<int>(method));
   for (const int scaf_iterations : options.restart_inits)
     require_option(scaf_iterations >= -1, "Options::restart_inits", "must be SCAF iteration counts (-1 = to convergence)",
                    scaf_iterations);

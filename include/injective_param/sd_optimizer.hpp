@@ -329,10 +329,13 @@ struct SdOptions {
 
 // InputError naming the first option out of range, as `name`.field (the SD stages check their
 // own; solve() checks Options::sd up front).
+inline bool is_sd_method(SdMethod method) {
+  return method == SdMethod::ProjectedNewton || method == SdMethod::Slim || method == SdMethod::Hybrid;
+}
+
 inline void validate_options(const SdOptions& o, const std::string& name) {
-  const int method = static_cast<int>(o.method);
-  require_option(method >= 0 && method <= static_cast<int>(SdMethod::Hybrid), name + ".method",
-                 "must be ProjectedNewton, Slim or Hybrid", method);
+  require_option(is_sd_method(o.method), name + ".method", "must be ProjectedNewton, Slim or Hybrid",
+                 static_cast<int>(o.method));
   require_option(o.max_iterations >= 0, name + ".max_iterations", "must be >= 0", o.max_iterations);
   require_option(o.relative_tolerance >= 0 && std::isfinite(o.relative_tolerance), name + ".relative_tolerance",
                  "must be finite and >= 0", o.relative_tolerance);
