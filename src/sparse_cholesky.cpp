@@ -63,8 +63,9 @@ struct Common {
 // value), saved and restored here, so neither the caller's other OpenMP regions nor other
 // threads see a change. The earlier guard, dyn-var true and nthreads-var 1, made libgomp consult
 // the load average at every region: 4.8 µs a region against 1.4 for an inactive one, and scaling
-// L4 took 46.7 s against 42.8 (L3 8.74 s against 8.44), with the same bits. What is left is libgomp's team barrier, a futex syscall per region (about 12k
-// regions per factorization at 18k vertices). nthreads-var is set to 1 as well, for an OpenMP
+// L4 took 46.7 s against 42.8 (L3 8.74 s against 8.44), with the same bits. What is left is
+// libgomp's team barrier, a futex syscall per region (about 12k regions per factorization at 18k
+// vertices). nthreads-var is set to 1 as well, for an OpenMP
 // build of OpenBLAS: it sizes its work by omp_get_max_threads(), and its level-3 work items wait
 // for each other, so planned for two threads and run in an inactive region by one they could
 // never finish; with 1 the factorization's BLAS calls run on one thread (the solve's do not).

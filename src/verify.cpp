@@ -427,9 +427,10 @@ Certificate verify(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eig
   Certificate cert = certify_layout(layout);
   check_constraints(UV, constraints, options, layout, cert);
   cert.sd_energy = symmetric_dirichlet(V, F, UV);
-  // From finite V and UV, NaN comes only from overflow (inf - inf in the Jacobian of a layout
-  // near 1e300): the energy, at least 4, is then beyond double, as with a degenerate face.
-  if (std::isnan(cert.sd_energy) && cert.non_finite_vertices == 0 && V.allFinite())
+  // From a finite UV (V is, checked above), NaN comes only from overflow (inf - inf in the
+  // Jacobian of a layout near 1e300): the energy, at least 4, is then beyond double, as with a
+  // degenerate face.
+  if (std::isnan(cert.sd_energy) && cert.non_finite_vertices == 0)
     cert.sd_energy = std::numeric_limits<double>::infinity();
   cert.has_energy = true;
   return cert;

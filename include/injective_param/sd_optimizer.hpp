@@ -327,12 +327,13 @@ struct SdOptions {
   SdProfile* profile = nullptr;                 // optional per-phase timings
 };
 
-// InputError naming the first option out of range, as `name`.field (the SD stages check their
-// own; solve() checks Options::sd up front).
+// Whether `method` is one of SdMethod's values (an int cast to it may be none).
 inline bool is_sd_method(SdMethod method) {
   return method == SdMethod::ProjectedNewton || method == SdMethod::Slim || method == SdMethod::Hybrid;
 }
 
+// InputError naming the first option out of range, as `name`.field (the SD stages check their
+// own; solve() checks Options::sd up front).
 inline void validate_options(const SdOptions& o, const std::string& name) {
   require_option(is_sd_method(o.method), name + ".method", "must be ProjectedNewton, Slim or Hybrid",
                  static_cast<int>(o.method));
