@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <mutex>
 #include <new>
 #include <stdexcept>
 #include <string>
@@ -50,6 +51,19 @@ struct Common {
       throw std::runtime_error(std::string("CHOLMOD ") + what + " failed with status " + std::to_string(c.status));
   }
 };
+
+// Where to look up the libraries CHOLMOD runs on (its OpenMP runtime, its BLAS): a handle on the
+// loaded libcholmod searches it and its dependencies, so this works also when the program was
+// loaded with dlopen(RTLD_LOCAL), where RTLD_DEFAULT sees none of them.
+void* cholmod_scope() {
+  static void* const scope = [] {
+    Dl_info info;
+    if (dladdr(reinterpret_cast<void*>(&cholmod_factorize_p), &info) && info.dli_fname)
+      if (void* cholmod = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD)) return cholmod;  // kept open
+    return RTLD_DEFAULT;
+  }();
+  return scope;
+}
 
 // Runs CHOLMOD's OpenMP loops on one thread while it lives. CHOLMOD 3's supernodal factorization
 // asks for num_threads(CHOLMOD_OMP_NUM_THREADS), fixed at 4 when it was compiled, in thousands of
@@ -103,12 +117,7 @@ class OneOpenMPThread {
   };
   static const Runtime& runtime() {
     static const Runtime found = [] {
-      // A handle on the loaded libcholmod searches it and its dependencies, so this works also
-      // when the program was loaded with dlopen(RTLD_LOCAL), where RTLD_DEFAULT sees none of them.
-      void* scope = RTLD_DEFAULT;
-      Dl_info info;
-      if (dladdr(reinterpret_cast<void*>(&cholmod_factorize_p), &info) && info.dli_fname)
-        if (void* cholmod = dlopen(info.dli_fname, RTLD_LAZY | RTLD_NOLOAD)) scope = cholmod;  // kept open
+      void* scope = cholmod_scope();
       Runtime r;
       r.get_max_active_levels = reinterpret_cast<int (*)()>(dlsym(scope, "omp_get_max_active_levels"));
       r.set_max_active_levels = reinterpret_cast<void (*)(int)>(dlsym(scope, "omp_set_max_active_levels"));
@@ -122,6 +131,15 @@ class OneOpenMPThread {
   int saved_levels_ = 1;
   int saved_threads_ = 1;
 };
+
+// METIS draws from one process-wide random number generator, reseeded at each call: two calls at
+// once interleave its draws, and each gets another ordering than it would alone (seen in a
+// stress test: two threads, 70 of 80 orderings of a 14k-vertex grid differed). Every call that
+// may reach METIS holds this lock, so that an ordering depends on the pattern alone.
+std::mutex& metis_lock() {
+  static std::mutex lock;
+  return lock;
+}
 
 // The lower triangle of a compressed symmetric matrix, as CHOLMOD sees it (no copy).
 cholmod_sparse lower_view(const Eigen::SparseMatrix<double>& A) {
@@ -204,6 +222,7 @@ bool SparseCholesky::factorize(const Eigen::SparseMatrix<double>& matrix, double
         d.factor = cholmod_analyze_p(&view, perm->data(), nullptr, 0, &c);
       } else {
         c.nmethods = 0;
+        const std::lock_guard<std::mutex> metis(metis_lock());  // AMD, or METIS when AMD's fill is poor
         d.factor = cholmod_analyze(&view, &c);
       }
       c.supernodal = CHOLMOD_SIMPLICIAL;
@@ -303,9 +322,23 @@ std::vector<int> SparseCholesky::nested_dissection(const Eigen::SparseMatrix<dou
   cholmod_sparse view = lower_view(compressed);
   Common common;
   std::vector<int> parent(n), member(n);
+  const std::lock_guard<std::mutex> metis(metis_lock());
   cholmod_nested_dissection(&view, nullptr, 0, perm.data(), parent.data(), member.data(), &common.c);
   common.throw_on_error("nested dissection");
   return perm;
+}
+
+bool SparseCholesky::concurrent_use_is_safe() {
+  // OpenBLAS's serial build may share its work buffers between threads (Debian's: with two
+  // threads factoring at once, 69 of 80 solutions of the same system came out different; its
+  // threaded builds and the reference BLAS gave 0). It is the one build whose
+  // openblas_get_parallel() is 0; other BLAS libraries have no such function.
+  static const bool safe = [] {
+    using GetParallel = int (*)();
+    const auto get_parallel = reinterpret_cast<GetParallel>(dlsym(cholmod_scope(), "openblas_get_parallel"));
+    return !get_parallel || get_parallel() != 0;
+  }();
+  return safe;
 }
 
 }  // namespace injective_param::detail

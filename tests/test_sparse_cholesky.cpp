@@ -17,6 +17,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -304,4 +305,44 @@ TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and
   }
   const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
   CHECK((grid_laplacian(60, 1e-2, false) * cholesky.solve(b) - b).norm() <= 1e-10 * b.norm());
+}
+
+TEST_CASE("SparseCholesky used from two threads at once gives the bits it gives alone", "[sparse_cholesky]") {
+  // solve() runs attempts at once when concurrent_use_is_safe(): each thread's orderings,
+  // factors (supernodal, on the BLAS, and simplicial) and solutions must be what one thread
+  // alone makes. Two threads ordering at once got other orderings before METIS was serialized.
+  if (!SparseCholesky::concurrent_use_is_safe()) {
+    WARN("this BLAS (OpenBLAS's serial build) is not safe to call from two threads: solve() runs one attempt at a time");
+    return;
+  }
+  const Eigen::SparseMatrix<double> A = grid_laplacian(90, 1e-3, true);
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
+  struct Run {
+    std::vector<int> order;
+    Eigen::VectorXd supernodal, simplicial;
+  };
+  auto run = [&] {
+    Run r;
+    r.order = SparseCholesky::nested_dissection(A);
+    SparseCholesky super(0.0), simple(std::numeric_limits<double>::infinity());
+    if (super.factorize(A, 0.0, &r.order)) r.supernodal = super.solve(b);
+    if (simple.factorize(A)) r.simplicial = simple.solve(b);
+    return r;
+  };
+  const Run alone = run();
+  REQUIRE(alone.supernodal.size() == A.rows());
+  REQUIRE(alone.simplicial.size() == A.rows());
+  constexpr int repeats = 12;
+  std::vector<Run> runs(2 * repeats);
+  {
+    std::thread other([&] {
+      for (int k = 0; k < repeats; ++k) runs[2 * k + 1] = run();
+    });
+    for (int k = 0; k < repeats; ++k) runs[2 * k] = run();
+    other.join();
+  }
+  int different = 0;
+  for (const Run& r : runs)
+    different += r.order != alone.order || r.supernodal != alone.supernodal || r.simplicial != alone.simplicial;
+  CHECK(different == 0);
 }

@@ -21,6 +21,10 @@
 //                          supernodal_above_flops (constructor; 1e8 by default, see below).
 //   cholesky.flops()       floating-point operations of one factorization, as last analysed
 //                          (the fill's; a supernodal factor also multiplies some explicit zeros).
+//   SparseCholesky::concurrent_use_is_safe()   whether two threads may factor and solve at once,
+//                          each with its own SparseCholesky: false with OpenBLAS's serial build,
+//                          whose buffers are shared (orderings are made one at a time whatever the
+//                          BLAS: METIS's random generator is process-wide).
 //   perm = SparseCholesky::nested_dissection(P)   a fill-reducing elimination order for the
 //                          symmetric pattern P (lower triangle read): CHOLMOD's nested dissection
 //                          (METIS bisection, constrained minimum degree on the parts). Costs a few
@@ -54,7 +58,7 @@
 // loops (no BLAS, no OpenMP): their bits depend neither on the thread count nor on the BLAS
 // installed. A supernodal factor's bits depend on the BLAS library, on the CPU (OpenBLAS picks
 // its kernels at run time), and on the BLAS's thread count if it is a threaded build
-// (scripts/install-deps.sh installs OpenBLAS's serial build; the CLI sets a threaded OpenBLAS to
+// (scripts/install-deps.sh installs OpenBLAS's pthread build; the CLI sets a threaded OpenBLAS to
 // one thread, see src/cli/main.cpp). CHOLMOD's own OpenMP loops (the supernodal factorization's
 // only; they write each entry once, so their bits never depended on the thread count) run on one
 // thread: the calling thread's max-active-levels is 0 (every parallel region a team of one) and
@@ -88,6 +92,7 @@ class SparseCholesky {
   bool supernodal() const;
   double flops() const;
   static std::vector<int> nested_dissection(const Eigen::SparseMatrix<double>& pattern);
+  static bool concurrent_use_is_safe();
 
  private:
   struct Impl;
