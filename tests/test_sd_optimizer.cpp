@@ -10,12 +10,14 @@
 #include <Eigen/Eigenvalues>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <random>
 #include <string>
+#include <thread>
 
 using namespace injective_param;
 
@@ -546,6 +548,34 @@ TEST_CASE("expires_within: work that would end past the deadline", "[sd_optimize
   CHECK(control.expires_within(200));
   control.deadline = StageControl::Clock::now() - std::chrono::seconds(1);
   CHECK(control.expires_within(0));
+}
+
+TEST_CASE("a control cancelled from another thread stops the run as a deadline does", "[sd_optimizer]") {
+  std::atomic<bool> cancelled{false};
+  StageControl control;
+  control.cancelled = &cancelled;
+  CHECK(!control.expired());
+  CHECK(!control.expires_within(1e9));
+  cancelled = true;
+  CHECK(control.expired());
+  CHECK(control.expires_within(0));
+  cancelled = false;
+
+  const MeshData mesh = read_mesh(data_path("bumpy_square.obj"));
+  Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);
+  const double tutte = symmetric_dirichlet(mesh.V, mesh.F, UV);
+  SdOptions options;
+  options.relative_tolerance = 0;  // would run to max_iterations without the cancel
+  options.max_iterations = 100000;
+  StageStats stats;
+  std::thread run([&] { stats = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {}, options, control); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  cancelled = true;
+  run.join();
+  CHECK(stats.stopped_by_time);
+  CHECK(stats.iterations < options.max_iterations);
+  CHECK(stats.energy_after <= tutte);
+  CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
 }
 
 TEST_CASE("a deadline mid-run keeps the best injective layout", "[sd_optimizer]") {

@@ -6,8 +6,11 @@
 //                 expired() once per iteration and stop early, returning their best state;
 //                 loops with long iterations ask expires_within(last iteration's seconds), and
 //                 leave that duration in step_seconds for the next loop's first iteration.
+//                 `cancelled`, when set, stops them the same way (solve() drops an attempt run
+//                 alongside one that certified first).
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <functional>
 #include <limits>
@@ -37,14 +40,16 @@ struct StageControl {
   // removal's factorization, of the same size. Mutable: a measurement the stages pass on, not a
   // setting (stages see the control as const).
   mutable double step_seconds = 0;
+  const std::atomic<bool>* cancelled = nullptr;  // optional: true = stop now, the result is not wanted
 
-  bool expired() const { return Clock::now() >= deadline; }
+  bool expired() const { return is_cancelled() || Clock::now() >= deadline; }
   // True when work expected to take `seconds` would end past the deadline (expires_within(0) is
   // expired()): a loop whose steps are long (a SCAF iteration at 288k vertices takes 4–6 s)
   // asks this with its last step's duration, so that it stops before the deadline, not after.
   bool expires_within(double seconds) const {
-    return std::chrono::duration<double>(deadline - Clock::now()).count() <= seconds;
+    return is_cancelled() || std::chrono::duration<double>(deadline - Clock::now()).count() <= seconds;
   }
+  bool is_cancelled() const { return cancelled && cancelled->load(std::memory_order_relaxed); }
   void report(const std::string& stage, double fraction) const {
     if (progress) progress(stage, fraction);
   }
