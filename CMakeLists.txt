@@ -17,6 +17,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 # CONFIG: CGAL ships a FindOpenMesh.cmake that would shadow OpenMesh's own config.
 find_package(OpenMesh CONFIG REQUIRED)
 find_package(CGAL REQUIRED)
+find_package(Threads REQUIRED)  # solve() runs its attempts on threads (Options::threads)
 include(cmake/injective_param_cholmod.cmake)
 if(NOT INJECTIVE_PARAM_CHOLMOD_FOUND)
   message(FATAL_ERROR "${INJECTIVE_PARAM_CHOLMOD_MESSAGE}")
@@ -46,7 +47,7 @@ target_compile_definitions(injective_param PUBLIC _USE_MATH_DEFINES)
 # library (exported as $<LINK_ONLY:...>: consumers link them, never compile against them).
 target_link_libraries(injective_param
   PUBLIC Eigen3::Eigen OpenMeshCore
-  PRIVATE CGAL::CGAL injective_param::cholmod ${CMAKE_DL_LIBS})  # dlsym: src/sparse_cholesky.cpp
+  PRIVATE CGAL::CGAL injective_param::cholmod Threads::Threads ${CMAKE_DL_LIBS})  # dlsym: src/sparse_cholesky.cpp
 # OpenMesh's VectorT default constructor leaves its storage uninitialized by design, which GCC 12
 # reports from every property push_back; the noise would hide our own warnings.
 set(INJECTIVE_PARAM_WARNINGS -Wall -Wextra -Wno-maybe-uninitialized)

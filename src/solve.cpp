@@ -2,10 +2,19 @@
 #include <injective_param/injective_param.hpp>
 #include <injective_param/pull_path.hpp>
 
+#include <injective_param/detail/sparse_cholesky.hpp>
+
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
 #include <limits>
+#include <mutex>
+#include <optional>
 #include <sstream>
+#include <system_error>
+#include <thread>
 
 namespace injective_param {
 namespace {
@@ -281,7 +290,6 @@ struct Pipeline {
   int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, SdMethod method,
                      double strength, const std::vector<ConstraintMap>& goals, Eigen::MatrixX2d& W, Scaffold& S,
                      Eigen::MatrixXi& union_F, RestShape& rest) {
-    ++attempt;
     double edge_sum = 0;
     for (Eigen::Index f = 0; f < F.rows(); ++f)
       for (int c = 0; c < 3; ++c) edge_sum += (P.row(F(f, c)) - P.row(F(f, (c + 1) % 3))).norm();
@@ -304,13 +312,26 @@ struct Pipeline {
                                        options.max_remesh_rounds);
   }
 
+  // One try at the targets from the fitted P0: the jump (steps 5–6 on the moved union) or one pull
+  // of step 5'. What it leaves: its flips, its layout of P, and what it did.
+  struct Attempt {
+    bool pull = false;
+    SdMethod method = SdMethod::ProjectedNewton;
+    double strength = 0;
+    const std::vector<ConstraintMap>* goals = nullptr;
+  };
+  struct Outcome {
+    int flips = 0;
+    Eigen::MatrixX2d P;
+    std::vector<StageStats> stages;
+    int remesh_rounds = 0;
+    double step_seconds = 0;  // StageControl::step_seconds as the attempt left it
+  };
+
   // Steps 2–5' from the unconstrained layout P0. Returns the flips left; `best` and `fewest` follow
   // the attempt with the fewest flips so far, across calls (on 0, best is the flip-free layout).
   int constrain(Eigen::MatrixX2d UV, Eigen::MatrixX2d& best, int& fewest) {
     const int n = static_cast<int>(V.rows());
-    auto keep_if_fewer = [&](int flips, const Eigen::MatrixX2d& W) {
-      if (flips < fewest) fewest = flips, best = W.topRows(n);
-    };
 
     // 2. similarity_fit: closest rotation, scale and translation of P0 to the targets.
     auto t = StageControl::Clock::now();
@@ -351,26 +372,180 @@ struct Pipeline {
     move.seconds = seconds_since(t);
     record(std::move(move));
 
-    // 5–6. flip removal on P ∪ S, remeshing the scaffold between rounds while flips remain.
-    int flips = remove_flips_with_remeshing(W, S, union_F, rest, move.flips_after, options.max_remesh_rounds);
-    keep_if_fewer(flips, W);
-
-    // 5'. When the jump leaves folds that projection cannot undo (typically a constrained vertex
-    // dragged many rings away from its neighbours), pull the vertices there through injective
-    // layouts instead, from the fitted P0, harder each time while flips remain, by every route
-    // with each step rule of Options::pull_methods in turn.
+    // 5–6, then 5': the jump first; when it leaves folds that projection cannot undo (typically a
+    // constrained vertex dragged many rings away from its neighbours), pulls from the fitted P0
+    // through injective layouts instead, harder each time, by every route with each step rule of
+    // Options::pull_methods in turn.
+    const std::vector<ConstraintMap> no_goals;  // the straight pulls
+    const std::vector<ConstraintMap> farthest_first = waypoints(P_fitted, Route::farthest_first);
+    const std::vector<ConstraintMap> turning = waypoints(P_fitted, Route::turning);
+    std::vector<Attempt> attempts(1);
     for (const SdMethod method : options.pull_methods)
-      for (const Route route : {Route::straight, Route::farthest_first, Route::turning}) {
-        if (flips == 0 || control.expired()) break;  // before waypoints(): a Delaunay triangulation
-        const std::vector<ConstraintMap> goals = waypoints(P_fitted, route);
-        if (route != Route::straight && goals.empty()) continue;  // it would repeat the straight pulls
-        for (const double strength : options.pull_strengths) {
-          if (flips == 0 || control.expired()) break;
-          flips = pull_then_snap(P_fitted, targets, method, strength, goals, W, S, union_F, rest);
-          keep_if_fewer(flips, W);
-        }
+      for (const std::vector<ConstraintMap>* goals : {&no_goals, &farthest_first, &turning}) {
+        if (goals != &no_goals && goals->empty()) continue;  // it would repeat the straight pulls
+        for (const double strength : options.pull_strengths) attempts.push_back({true, method, strength, goals});
       }
+    const int first = attempt;
+    auto run_one = [&](int i, const StageControl& worker_control) {
+      Pipeline worker{V, F, constraints, options, worker_control, {}, mesh_rest, boundary_loop, first + i};
+      Outcome out;
+      Eigen::MatrixX2d W_i;
+      Scaffold S_i;
+      Eigen::MatrixXi union_F_i;
+      RestShape rest_i;
+      if (!attempts[i].pull) {
+        W_i = W, S_i = S, union_F_i = union_F, rest_i = rest;
+        out.flips = worker.remove_flips_with_remeshing(W_i, S_i, union_F_i, rest_i, move.flips_after,
+                                                       options.max_remesh_rounds);
+      } else {
+        const Attempt& a = attempts[i];
+        out.flips = worker.pull_then_snap(P_fitted, targets, a.method, a.strength, *a.goals, W_i, S_i, union_F_i,
+                                          rest_i);
+      }
+      out.P = W_i.topRows(n);
+      out.stages = std::move(worker.result.stages);
+      out.remesh_rounds = worker.result.remesh_rounds;
+      out.step_seconds = worker.control.step_seconds;
+      return out;
+    };
+    int flips = 0, last = 0;
+    double step_seconds = control.step_seconds;
+    run_in_order(static_cast<int>(attempts.size()), run_one, [&](int i, Outcome& out) {
+      for (StageStats& stage : out.stages) record(std::move(stage));
+      result.remesh_rounds += out.remesh_rounds;
+      step_seconds = out.step_seconds;
+      last = i;
+      flips = out.flips;
+      if (flips < fewest) fewest = flips, best = std::move(out.P);
+      return flips > 0;
+    });
+    // Written only now: the attempts still running read the control.
+    attempt = first + last;
+    control.step_seconds = step_seconds;
     return flips;
+  }
+
+  // Runs attempts 0..count-1 of constrain(), `threads` at a time in their order (as
+  // run_one(i, control)), and hands their outcomes to take(i, outcome) one by one in that order, on
+  // this thread, until take returns false; the attempts after that one are cancelled and dropped.
+  // take therefore sees what a run of one attempt after the other would have seen, whatever the
+  // thread count: each attempt starts from the same fitted P0 and shares nothing with the others.
+  // So does the progress callback: an attempt's reports reach it while the attempt is the first
+  // not yet taken, and those it made before wait until then.
+  template <class RunOne, class Take>
+  void run_in_order(int count, RunOne run_one, Take take) {
+    struct Slot {
+      std::optional<Outcome> outcome;
+      std::exception_ptr error;
+      std::atomic<bool> cancelled{false};
+      std::vector<std::pair<std::string, double>> reports;  // its progress while not at the head
+    };
+    std::vector<Slot> slots(count);
+    std::mutex mutex;  // guards the slots (but `cancelled`), next, stop, head, attempt and progress
+    std::condition_variable changed;
+    int next = 0, head = 0;
+    bool stop = false;
+    const int first = attempt;
+    auto control_for = [&](int i) {
+      StageControl c = control;
+      c.cancelled = &slots[i].cancelled;
+      if (c.progress)
+        c.progress = [&, i](const std::string& stage, double fraction) {
+          const std::lock_guard<std::mutex> lock(mutex);
+          if (i == head) control.report(stage, fraction);
+          else slots[i].reports.emplace_back(stage, fraction);
+        };
+      return c;
+    };
+    auto work = [&] {
+      for (;;) {
+        int i;
+        std::optional<StageControl> worker_control;
+        {
+          const std::lock_guard<std::mutex> lock(mutex);
+          // The jump always runs; a pull only before the deadline.
+          if (stop || next == count || (next > 0 && control.expired())) {
+            stop = true;
+            changed.notify_all();
+            return;
+          }
+          i = next++;
+          try {
+            worker_control = control_for(i);
+          } catch (...) {
+            slots[i].error = std::current_exception();
+            changed.notify_all();
+            continue;
+          }
+        }
+        std::optional<Outcome> outcome;
+        std::exception_ptr error;
+        try {
+          outcome = run_one(i, *worker_control);
+        } catch (...) {
+          error = std::current_exception();
+        }
+        const std::lock_guard<std::mutex> lock(mutex);
+        slots[i].outcome = std::move(outcome);
+        slots[i].error = error;
+        changed.notify_all();
+      }
+    };
+    std::vector<std::thread> pool;
+    auto stop_all = [&] {
+      {
+        const std::lock_guard<std::mutex> lock(mutex);
+        stop = true;
+        for (Slot& slot : slots) slot.cancelled = true;
+      }
+      for (std::thread& thread : pool) thread.join();
+      pool.clear();
+    };
+    struct JoinOnExit {
+      std::function<void()> run;
+      ~JoinOnExit() { run(); }
+    } join_on_exit{stop_all};
+    const int threads = std::min(worker_threads(), count);
+    for (int k = 0; k < threads && threads > 1; ++k) {
+      try {
+        pool.emplace_back(work);
+      } catch (const std::system_error&) {  // no thread to be had: the ones there are do it all
+        break;
+      }
+    }
+    for (int i = 0; i < count; ++i) {
+      std::unique_lock<std::mutex> lock(mutex);
+      // The attempt's progress so far, then as it comes: the reports of one attempt after the other.
+      head = i, attempt = first + i;
+      for (const auto& [stage, fraction] : slots[i].reports) control.report(stage, fraction);
+      slots[i].reports.clear();
+      if (pool.empty()) {  // one at a time, here
+        if (i > 0 && control.expired()) return;
+        lock.unlock();
+        Outcome outcome = run_one(i, control_for(i));
+        if (!take(i, outcome)) return;
+        continue;
+      }
+      changed.wait(lock, [&] { return slots[i].outcome || slots[i].error || (stop && i >= next); });
+      if (slots[i].error) {
+        const std::exception_ptr error = slots[i].error;
+        lock.unlock();
+        stop_all();
+        std::rethrow_exception(error);
+      }
+      if (!slots[i].outcome) return;  // never started: the deadline passed first
+      Outcome outcome = std::move(*slots[i].outcome);
+      slots[i].outcome.reset();
+      lock.unlock();
+      if (!take(i, outcome)) return;
+    }
+  }
+
+  // Options::threads, as it can be honoured.
+  int worker_threads() const {
+    if (!detail::SparseCholesky::concurrent_use_is_safe()) return 1;
+    if (options.threads > 0) return options.threads;
+    return std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 4);
   }
 
   Result run() {
@@ -424,6 +599,9 @@ struct Pipeline {
 // removal, remeshing) would otherwise refuse its options on those alone, midway.
 void validate_solve_options(const Options& options) {
   require_option(options.time_limit_s >= 0, "Options::time_limit_s", "must be 0 (none) or positive", options.time_limit_s);
+  // Each running attempt holds a copy of the problem: a bound keeps a typo from exhausting memory.
+  require_option(options.threads >= 0 && options.threads <= 256, "Options::threads",
+                 "must be 0 (one per core) to 256", options.threads);
   validate_options(options.init, "Options::init");
   validate_options(options.similarity, "Options::similarity");
   validate_options(options.scaffold, "Options::scaffold");

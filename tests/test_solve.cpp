@@ -99,6 +99,22 @@ static void require_progress_names_stages(const std::vector<Progress>& calls, co
   }
 }
 
+// Two runs made the same stages (iterations, flips and energies) and the same layout, bit for bit.
+static void require_same_run(const Result& a, const Result& b) {
+  CHECK(a.success == b.success);
+  CHECK(a.message == b.message);
+  CHECK(a.uv == b.uv);
+  CHECK(a.remesh_rounds == b.remesh_rounds);
+  REQUIRE(a.stages.size() == b.stages.size());
+  for (std::size_t i = 0; i < a.stages.size(); ++i) {
+    INFO("stage " << i << ": " << a.stages[i].stage);
+    CHECK(a.stages[i].stage == b.stages[i].stage);
+    CHECK(a.stages[i].iterations == b.stages[i].iterations);
+    CHECK(a.stages[i].flips_after == b.stages[i].flips_after);
+    CHECK(a.stages[i].history == b.stages[i].history);
+  }
+}
+
 // Every report gives the same `attempts`, here all made: the attempts run 1, 2, ..., attempts in
 // turn, each new one starting with a pull, a restart's init or (after a pull that took no step)
 // the flip removal of its snap; within one attempt neither the flip-removal fraction (each remesh
@@ -277,6 +293,23 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
   CHECK(again.flips_after_move == result.flips_after_move);
   CHECK(again.initial_energy == result.initial_energy);
 
+  // The same run with its attempts one at a time and three at a time: the same stages, the same
+  // layout bit for bit, and the same progress reports in the same order.
+  for (const int threads : {1, 3}) {
+    Options other = restarted;
+    other.threads = threads;
+    std::vector<Progress> reports;
+    other.progress = [&](const Progress& p) { reports.push_back(p); };
+    const Result same = solve(e.data.V, e.data.F, mirrored, other);
+    INFO(threads << " thread(s)");
+    require_same_run(same, again);
+    REQUIRE(reports.size() == calls.size());
+    for (std::size_t i = 0; i < calls.size(); ++i) {
+      CHECK(reports[i].stage == calls[i].stage);
+      CHECK(reports[i].attempt == calls[i].attempt);
+    }
+  }
+
   options.pull_strengths = {1, -2};
   CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options), Catch::Contains("pull_strengths"));
   restarted.restart_inits = {-2};
@@ -329,6 +362,17 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
                                    [](const StageStats& s) { return s.stage == "pull"; });
   CHECK(pulls >= strengths + 3);
   CHECK((pulls - strengths) % 3 == 0);
+
+  // Attempts run two and four at a time end the same: the ones after the certified attempt,
+  // started alongside it, are dropped.
+  hybrid.progress = nullptr;
+  for (const int threads : {1, 2, 4}) {
+    INFO(threads << " thread(s)");
+    hybrid.threads = threads;
+    require_same_run(solve(e.data.V, e.data.F, swapped, hybrid), result);
+  }
+  hybrid.threads = -1;
+  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, swapped, hybrid), Catch::Contains("Options::threads"));
 }
 
 TEST_CASE("solve: the ends of a strip constrained to cross", "[solve]") {

@@ -21,9 +21,10 @@
 // input throws InputError before any work: the mesh, the constraints, and every option, named
 // as written ("Options::sd.scaffold_weight must be finite and >= 0, got nan"), also those of
 // stages the input would not reach. Including this header never pulls in CGAL.
-// Same bits whatever the thread count, provided a threaded OpenBLAS runs on one thread
-// (openblas_set_num_threads(1)): that, and the malloc settings that spare large meshes their
-// page faults, are process-wide, so the program makes them (README, "Library"; the CLI does).
+// Same bits whatever the thread count (Options::threads included), provided a threaded OpenBLAS
+// runs on one thread (openblas_set_num_threads(1)): that, and the malloc settings that spare
+// large meshes their page faults, are process-wide, so the program makes them (README,
+// "Library"; the CLI does).
 #pragma once
 
 #include <injective_param/errors.hpp>
@@ -104,7 +105,15 @@ struct Options {
   double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 or
                                // a budget beyond the clock's range (centuries) = none; < 0 is an InputError.
                                // The Tutte embedding is always computed (288k vertices: 7 s)
-  std::function<void(const Progress&)> progress;  // called from the solving thread
+  int threads = 0;  // the jump and the pulls from one P0 run this many at a time, in their order,
+                    // each on its own thread; the first to certify wins as if they had run one by
+                    // one, so the bits do not depend on it (only a time limit can tell). 0 = one
+                    // per core, at most 4; 1 = on the calling thread alone. Each running attempt
+                    // holds its own copy of the layout and its linear systems (memory grows with
+                    // it). With OpenBLAS's serial build, which is not safe to call from two
+                    // threads at once, always 1
+  std::function<void(const Progress&)> progress;  // called one call at a time, from the calling
+                    // thread or, with threads > 1, from one of solve()'s own
 };
 
 struct Result {
