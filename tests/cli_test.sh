@@ -82,6 +82,25 @@ OMP_THREAD_LIMIT=1 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 "$CLI" solve "$TMP/b
 expect 0 "^success: certified" -- env OMP_NUM_THREADS=4 OPENBLAS_NUM_THREADS=4 "$CLI" solve "$TMP/big.obj" "$TMP/big.constraints" -o "$TMP/b4.obj"
 cmp -s "$TMP/b1.obj" "$TMP/b4.obj" && ok ||
   ko "solve gives other bits with another thread count (supernodal)"
+# Attempts run one, two or three at a time end in the same layout: seven vertices of the bumpy
+# square trade places (test_solve.cpp), which the jump leaves folded and a pull certifies.
+cat >"$TMP/trade.txt" <<'TXT'
+788 -0.17832215201515145 0.45640200524136393
+840 -0.38592923114435934 -0.24715049924247653
+1373 -0.84915718052268252 -0.31428653032936277
+1694 -1.0814190991869512 -0.16227681461245691
+1744 -1.2424927765845937 -0.11620016143882403
+1837 -1.3967650188885852 -0.14637873515049149
+1974 0.12666589917991472 0.22840011110437844
+TXT
+for t in 1 2 3; do
+  expect 0 "^success: certified" -- "$CLI" solve "$EX/bumpy_square.obj" "$TMP/trade.txt" -o "$TMP/trade$t.obj" --report "$TMP/trade$t.json" --threads $t
+done
+grep -q '"stage": "pull"' "$TMP/trade1.json" && ok || ko "the trade was certified without a pull: it tests no concurrent attempts"
+cmp -s "$TMP/trade1.obj" "$TMP/trade2.obj" && cmp -s "$TMP/trade1.obj" "$TMP/trade3.obj" && ok ||
+  ko "solve gives other bits with attempts on other thread counts"
+expect 1 "^error: .*--threads must be 0 \(one per core\) to 256" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads -1
+expect 1 "^error: .*--threads expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads 2.5
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
 # solve refuses targets too close for double precision, naming the file; check verifies them.
 printf '0 1 1\n38 1.0000000000000002 1\n' >"$TMP/ulp.txt"

@@ -61,7 +61,7 @@ const char* kMainHelp =
 const char* kSolveHelp =
     "usage: injective-param solve MESH CONSTRAINTS -o OUT.obj [--report OUT.json] [--svg OUT.svg]\n"
     "                             [--time-limit S] [--init-iterations K] [--sd-tolerance T]\n"
-    "                             [--sd-iterations N] [--quiet]\n"
+    "                             [--sd-iterations N] [--threads N] [--quiet]\n"
     "\n"
     "Computes a globally injective layout of the disk MESH (OBJ, OFF or PLY) in which every vertex\n"
     "listed in CONSTRAINTS (lines 'vertex u v', 0-based file order) sits exactly at its target,\n"
@@ -82,6 +82,8 @@ const char* kSolveHelp =
     "                         smaller T often finds a lower energy after a plateau, slower;\n"
     "                         0 stops only when no step lowers the energy, or after N\n"
     "  --sd-iterations N      at most N iterations of that descent (default 100; 0 = none)\n"
+    "  --threads N            attempts at the targets run N at a time (default 0: one per\n"
+    "                         core, at most 4); the layout is the same for every N\n"
     "  --quiet                no progress and no summary\n";
 
 const char* kInfoHelp =
@@ -283,7 +285,7 @@ int parse_int(const std::string& option, const std::string& text) {
 
 int cmd_solve(int argc, char** argv) {
   const Args args = parse_args(argc, argv, 2, {"--output", "--report", "--svg", "--time-limit", "--init-iterations",
-                                                "--sd-tolerance", "--sd-iterations"},
+                                                "--sd-tolerance", "--sd-iterations", "--threads"},
                                {"--help", "--quiet"}, {{"-o", "--output"}, {"-h", "--help"}, {"-q", "--quiet"}});
   if (args.has("--help")) return std::cout << kSolveHelp, kExitSuccess;
   if (args.positional.size() != 2 || !args.values.count("--output"))
@@ -313,6 +315,10 @@ int cmd_solve(int argc, char** argv) {
   if (args.values.count("--sd-iterations")) {
     options.sd.max_iterations = parse_int("--sd-iterations", args.values.at("--sd-iterations"));
     if (options.sd.max_iterations < 0) throw UsageError("--sd-iterations must not be negative");
+  }
+  if (args.values.count("--threads")) {
+    options.threads = parse_int("--threads", args.values.at("--threads"));
+    if (options.threads < 0 || options.threads > 256) throw UsageError("--threads must be 0 (one per core) to 256");
   }
 
   const auto start = std::chrono::steady_clock::now();
@@ -484,9 +490,15 @@ int main(int argc, char** argv) {
   // on large meshes. glibc gives blocks above 32 MB their own mapping and unmaps them when freed,
   // so each iteration page-faults its memory in again: at 72k vertices that was a third of the
   // run (99 s against 71 s, for a peak RSS of 327 against 411 MB). From the heap, and kept there.
+  // One arena for every thread: glibc gives each thread its own, in mappings of at most 64 MB
+  // that it unmaps once empty, whatever the two settings above say. With attempts on two threads
+  // (Options::threads) scaling L4 page-faulted 2.4 million times and took 41 s; with one arena,
+  // 0.17 million and 31 s (33 s with one thread). The small cases, allocating less, lose nothing
+  // measurable to the shared arena's lock (three_peaks.fold.1: 8.5 s against 8.2).
 #ifdef __GLIBC__
   mallopt(M_MMAP_MAX, 0);
   mallopt(M_TRIM_THRESHOLD, INT_MAX);
+  mallopt(M_ARENA_MAX, 1);
 #endif
   // CHOLMOD's supernodal factorization (from 5–10k vertices on) runs on the BLAS. A threaded
   // OpenBLAS (libopenblas0-pthread, which Debian prefers to the serial one when both are
