@@ -7,6 +7,6 @@ export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update
 $SUDO apt-get install -y --no-install-recommends \
   build-essential cmake \
-  libsuitesparse-dev libopenblas0-serial \
+  libsuitesparse-dev libopenblas0-pthread \
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev \
   libopenmesh-dev catch2 python3
