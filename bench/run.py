@@ -601,7 +601,7 @@ def provenance(s):
     m = s["machine"]
     return (f"Produced by `{s['command']}` on {s['date']} — {m['cpu_model']}, {m['nproc']} CPU(s), "
             f"{m['memory_gb']} GB, Linux {m['kernel']}; commit `{s['git_commit']}`; "
-            f"{'serial' if s['jobs'] == 1 else str(s['jobs']) + ' cases in parallel (timings less reliable)'}, "
+            f"{'one case at a time (the solver itself runs its attempts on every CPU)' if s['jobs'] == 1 else str(s['jobs']) + ' cases in parallel (timings less reliable)'}, "
             f"time limit {s['time_limit']:g} s per case (scaling {s['scaling_time_limit']:g} s).")
 
 
