@@ -14,7 +14,8 @@
 // vertices to their targets through injective layouts (pull_to_targets), then runs 5–6 again
 // from there: harder each time, then farthest first, then along turning paths (pull_path.hpp),
 // each of these with the step rules of Options::pull_methods in turn; if all of that fails, it
-// starts over from P0s made by other inits (Options::restart_inits).
+// starts over from P0s made by other inits (Options::restart_inits). The jump and the pulls from
+// one P0 run Options::threads at a time, and the first in their order to certify wins.
 // Result::success is true only when verify() certifies the final layout: globally injective
 // (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
