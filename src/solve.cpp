@@ -159,7 +159,7 @@ struct Pipeline {
   // (the first and the restarts'). Farthest first needs two constrained vertices to make groups of.
   // Without constraints too: a P0 with flips (rounding in the Tutte solve) takes the same path.
   int most_attempts() const {
-    const std::size_t routes = 1 + (constraints.size() > 1 && options.pull_groups > 1) + (options.pull_path_steps > 1);
+    const std::size_t routes = 1 + takes(Route::farthest_first) + takes(Route::turning);
     const std::size_t pulls = options.pull_methods.size() * routes * options.pull_strengths.size();
     return static_cast<int>((1 + pulls) * (1 + options.restart_inits.size()));
   }
@@ -245,6 +245,14 @@ struct Pipeline {
     turning,         // along PullPath's as-rigid-as-possible paths
   };
 
+  // Whether `route` has waypoints (see below), and so pulls of its own: the straight pulls always
+  // do; farthest first needs two constrained vertices to make groups of.
+  bool takes(Route route) const {
+    if (route == Route::farthest_first) return constraints.size() > 1 && options.pull_groups > 1;
+    if (route == Route::turning) return options.pull_path_steps > 1;
+    return true;
+  }
+
   // The intermediate goals on the way from P to the targets along `route`: none for straight, and
   // none when the options switch the route off (pull_groups or pull_path_steps <= 1).
   // Farthest first: each goal holds the farthest part of the constrained vertices at their
@@ -314,11 +322,18 @@ struct Pipeline {
 
   // One try at the targets from the fitted P0: the jump (steps 5–6 on the moved union) or one pull
   // of step 5'. What it leaves: its flips, its layout of P, and what it did.
+  // A route's waypoints, made by the first of its pulls to run (a PullPath solves a dense system
+  // per waypoint in the number of constrained vertices: not worth making before the jump fails).
+  struct Goals {
+    Route route;
+    std::once_flag made;
+    std::vector<ConstraintMap> goals;
+  };
   struct Attempt {
     bool pull = false;
     SdMethod method = SdMethod::ProjectedNewton;
     double strength = 0;
-    const std::vector<ConstraintMap>* goals = nullptr;
+    Goals* goals = nullptr;
   };
   struct Outcome {
     int flips = 0;
@@ -376,14 +391,12 @@ struct Pipeline {
     // constrained vertex dragged many rings away from its neighbours), pulls from the fitted P0
     // through injective layouts instead, harder each time, by every route with each step rule of
     // Options::pull_methods in turn.
-    const std::vector<ConstraintMap> no_goals;  // the straight pulls
-    const std::vector<ConstraintMap> farthest_first = waypoints(P_fitted, Route::farthest_first);
-    const std::vector<ConstraintMap> turning = waypoints(P_fitted, Route::turning);
+    Goals routes[3] = {{Route::straight, {}, {}}, {Route::farthest_first, {}, {}}, {Route::turning, {}, {}}};
     std::vector<Attempt> attempts(1);
     for (const SdMethod method : options.pull_methods)
-      for (const std::vector<ConstraintMap>* goals : {&no_goals, &farthest_first, &turning}) {
-        if (goals != &no_goals && goals->empty()) continue;  // it would repeat the straight pulls
-        for (const double strength : options.pull_strengths) attempts.push_back({true, method, strength, goals});
+      for (Goals& route : routes) {
+        if (!takes(route.route)) continue;  // it would repeat the straight pulls
+        for (const double strength : options.pull_strengths) attempts.push_back({true, method, strength, &route});
       }
     const int first = attempt;
     auto run_one = [&](int i, const StageControl& worker_control) {
@@ -399,8 +412,9 @@ struct Pipeline {
                                                        options.max_remesh_rounds);
       } else {
         const Attempt& a = attempts[i];
-        out.flips = worker.pull_then_snap(P_fitted, targets, a.method, a.strength, *a.goals, W_i, S_i, union_F_i,
-                                          rest_i);
+        std::call_once(a.goals->made, [&] { a.goals->goals = waypoints(P_fitted, a.goals->route); });
+        out.flips = worker.pull_then_snap(P_fitted, targets, a.method, a.strength, a.goals->goals, W_i, S_i,
+                                          union_F_i, rest_i);
       }
       out.P = W_i.topRows(n);
       out.stages = std::move(worker.result.stages);
@@ -492,6 +506,7 @@ struct Pipeline {
       }
     };
     std::vector<std::thread> pool;
+    pool.reserve(static_cast<std::size_t>(std::max(1, std::min(worker_threads(), count))));
     auto stop_all = [&] {
       {
         const std::lock_guard<std::mutex> lock(mutex);
@@ -509,7 +524,7 @@ struct Pipeline {
     for (int k = 0; k < threads && threads > 1; ++k) {
       try {
         pool.emplace_back(work);
-      } catch (const std::system_error&) {  // no thread to be had: the ones there are do it all
+      } catch (...) {  // no thread to be had (system_error, bad_alloc): the ones there are do it all
         break;
       }
     }
