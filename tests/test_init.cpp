@@ -90,3 +90,14 @@ TEST_CASE("Tutte embedding of a non-disk is an input error", "[init]") {
   T << 0, 2, 1, 0, 1, 3, 1, 2, 3, 0, 3, 2;
   REQUIRE_THROWS_WITH(tutte_embedding(V, T), Catch::Contains("not a topological disk") && Catch::Contains("no boundary"));
 }
+
+TEST_CASE("Tutte embedding refuses weights that are neither Uniform nor MeanValue", "[init]") {
+  const MeshData mesh = read_mesh(std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle.obj");
+  TutteOptions options;
+  options.weights = static_cast<TutteWeights>(7);  // used to be taken as MeanValue
+  REQUIRE_THROWS_AS(tutte_embedding(mesh.V, mesh.F, options), InputError);
+  REQUIRE_THROWS_WITH(tutte_embedding(mesh.V, mesh.F, options),
+                      Catch::Contains("TutteOptions.weights must be Uniform or MeanValue, got 7"));
+  options.weights = TutteWeights::Uniform;
+  CHECK(verify(mesh.F, tutte_embedding(mesh.V, mesh.F, options)).injective);
+}

@@ -52,11 +52,15 @@ struct InitOptions {
 };
 
 // InputError naming the first option out of range, as `name`.field (solve() checks Options::init
-// up front with it; initial_layout checks its own).
-inline void validate_options(const InitOptions& o, const std::string& name) {
-  const int weights = static_cast<int>(o.tutte.weights);
-  require_option(weights >= 0 && weights <= static_cast<int>(TutteWeights::MeanValue), name + ".tutte.weights",
+// up front with them; initial_layout and tutte_embedding check their own).
+inline void validate_options(const TutteOptions& o, const std::string& name) {
+  const int weights = static_cast<int>(o.weights);
+  require_option(weights >= 0 && weights <= static_cast<int>(TutteWeights::MeanValue), name + ".weights",
                  "must be Uniform or MeanValue", weights);
+}
+
+inline void validate_options(const InitOptions& o, const std::string& name) {
+  validate_options(o.tutte, name + ".tutte");
   require_option(o.scaf_iterations >= -1, name + ".scaf_iterations", "must be -1 (to convergence) or more",
                  o.scaf_iterations);
   require_option(o.relative_tolerance >= 0 && std::isfinite(o.relative_tolerance), name + ".relative_tolerance",
@@ -66,6 +70,7 @@ inline void validate_options(const InitOptions& o, const std::string& name) {
 inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                                         const TutteOptions& options = {}) {
   const int n = static_cast<int>(V.rows());
+  validate_options(options, "tutte_embedding: TutteOptions");  // another value would be taken as MeanValue
   if (V.cols() != 3) throw InputError("Tutte embedding: V must have 3 columns, has " + std::to_string(V.cols()));
   for (Eigen::Index v = 0; v < V.rows(); ++v)  // its weights would otherwise call a NaN angle straight
     if (!V.row(v).allFinite()) throw InputError("Tutte embedding: vertex " + std::to_string(v) + " is not finite");
