@@ -320,8 +320,6 @@ struct Pipeline {
                                        options.max_remesh_rounds);
   }
 
-  // One try at the targets from the fitted P0: the jump (steps 5–6 on the moved union) or one pull
-  // of step 5'. What it leaves: its flips, its layout of P, and what it did.
   // A route's waypoints, made by the first of its pulls to run (a PullPath solves a dense system
   // per waypoint in the number of constrained vertices: not worth making before the jump fails).
   struct Goals {
@@ -329,11 +327,12 @@ struct Pipeline {
     std::once_flag made;
     std::vector<ConstraintMap> goals;
   };
+  // One try at the targets from the fitted P0: the jump (steps 5–6 on the moved union; no route)
+  // or one pull of step 5'. What it leaves: its flips, its layout of P, and what it did.
   struct Attempt {
-    bool pull = false;
+    Goals* route = nullptr;  // the pull's; nullptr = the jump
     SdMethod method = SdMethod::ProjectedNewton;
     double strength = 0;
-    Goals* goals = nullptr;
   };
   struct Outcome {
     int flips = 0;
@@ -396,7 +395,7 @@ struct Pipeline {
     for (const SdMethod method : options.pull_methods)
       for (Goals& route : routes) {
         if (!takes(route.route)) continue;  // it would repeat the straight pulls
-        for (const double strength : options.pull_strengths) attempts.push_back({true, method, strength, &route});
+        for (const double strength : options.pull_strengths) attempts.push_back({&route, method, strength});
       }
     const int first = attempt;
     auto run_one = [&](int i, const StageControl& worker_control) {
@@ -406,14 +405,14 @@ struct Pipeline {
       Scaffold S_i;
       Eigen::MatrixXi union_F_i;
       RestShape rest_i;
-      if (!attempts[i].pull) {
+      const Attempt& a = attempts[i];
+      if (!a.route) {
         W_i = W, S_i = S, union_F_i = union_F, rest_i = rest;
         out.flips = worker.remove_flips_with_remeshing(W_i, S_i, union_F_i, rest_i, move.flips_after,
                                                        options.max_remesh_rounds);
       } else {
-        const Attempt& a = attempts[i];
-        std::call_once(a.goals->made, [&] { a.goals->goals = waypoints(P_fitted, a.goals->route); });
-        out.flips = worker.pull_then_snap(P_fitted, targets, a.method, a.strength, a.goals->goals, W_i, S_i,
+        std::call_once(a.route->made, [&] { a.route->goals = waypoints(P_fitted, a.route->route); });
+        out.flips = worker.pull_then_snap(P_fitted, targets, a.method, a.strength, a.route->goals, W_i, S_i,
                                           union_F_i, rest_i);
       }
       out.P = W_i.topRows(n);
@@ -505,8 +504,9 @@ struct Pipeline {
         changed.notify_all();
       }
     };
+    const int threads = std::min(worker_threads(), count);
     std::vector<std::thread> pool;
-    pool.reserve(static_cast<std::size_t>(std::max(1, std::min(worker_threads(), count))));
+    pool.reserve(static_cast<std::size_t>(std::max(threads, 1)));
     auto stop_all = [&] {
       {
         const std::lock_guard<std::mutex> lock(mutex);
@@ -520,7 +520,6 @@ struct Pipeline {
       std::function<void()> run;
       ~JoinOnExit() { run(); }
     } join_on_exit{stop_all};
-    const int threads = std::min(worker_threads(), count);
     for (int k = 0; k < threads && threads > 1; ++k) {
       try {
         pool.emplace_back(work);

@@ -330,8 +330,8 @@ std::vector<int> SparseCholesky::nested_dissection(const Eigen::SparseMatrix<dou
 
 bool SparseCholesky::concurrent_use_is_safe() {
   // OpenBLAS's serial build may share its work buffers between threads (Debian's: with two
-  // threads factoring at once, 69 of 80 solutions of the same system came out different; its
-  // threaded builds and the reference BLAS gave 0). It is the one build whose
+  // threads factoring at once, 69 of 80 solutions of the same system came out different; with
+  // its pthread build, none). It is the one build whose
   // openblas_get_parallel() is 0; other BLAS libraries have no such function.
   static const bool safe = [] {
     using GetParallel = int (*)();
