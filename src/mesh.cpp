@@ -16,9 +16,8 @@
 namespace injective_param {
 namespace {
 
-// Within these bounds a target-to-mesh scale ratio is at most 1e50, so that |J|², det J² and
-// the energy stay finite and normal in double precision.
-constexpr double kLargestCoordinate = 1e25;
+// Within these bounds (and largest_coordinate, mesh.hpp) a target-to-mesh scale ratio is at
+// most 1e50, so that |J|², det J² and the energy stay finite and normal in double precision.
 constexpr double kSmallestExtent = 1e-25;
 constexpr double kSmallestLayoutSpan = 1e-9;  // relative to the targets' distance from the origin
 constexpr double kFlatToRounding = 1e-14;     // twice a triangle's area over its longest edge squared
@@ -320,7 +319,7 @@ bool turns_along(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   check_shapes(&V, F, static_cast<int>(V.rows()));
   for (Eigen::Index i = 0; i < V.rows(); ++i)
-    if (!V.row(i).allFinite() || V.row(i).cwiseAbs().maxCoeff() > kLargestCoordinate) {
+    if (!V.row(i).allFinite() || V.row(i).cwiseAbs().maxCoeff() > largest_coordinate) {
       std::ostringstream s;
       s.precision(17);
       s << "vertex " << i << " has a " << (V.row(i).allFinite() ? "coordinate beyond the supported range (|x| <= 1e25)" : "non-finite coordinate")
@@ -367,7 +366,7 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
                        std::to_string(num_vertices) + " vertices)");
     if (!target.allFinite())
       throw InputError("constraint target of vertex " + std::to_string(v) + " is not finite");
-    if (target.cwiseAbs().maxCoeff() > kLargestCoordinate) {
+    if (target.cwiseAbs().maxCoeff() > largest_coordinate) {
       std::ostringstream s;
       s.precision(17);
       s << "constraint target of vertex " << v << " (" << target.x() << ", " << target.y()

@@ -212,7 +212,7 @@ bad_constraints ":1:" "-1 0 0\n"
 bad_constraints ":2:.*(finite|nan|inf)" "0 0 0\n4 nan 1\n"
 bad_constraints "(lines? 1 and 3|:3:).*vertex 4|vertex 4.*(lines? 1 and 3|:3:)" "4 1 1\n0 0 0\n4 1 2\n"
 bad_constraints "vertices 2 and 6" "2 0.5 0.5\n6 0.5 0.5\n"
-expect 1 "^error: .*vertex 8.*beyond the supported range" -- bash -c "printf '0 0 0\n8 1e155 1e155\n' >'$TMP/far.txt'; '$CLI' solve '$DATA/grid.obj' '$TMP/far.txt' -o '$TMP/far.obj'"
+expect 1 "^error: .*far.txt:2: target .* of vertex 8 is beyond the supported range" -- bash -c "printf '0 0 0\n8 1e155 1e155\n' >'$TMP/far.txt'; '$CLI' solve '$DATA/grid.obj' '$TMP/far.txt' -o '$TMP/far.obj'"
 
 # --- malformed results ---
 printf 'v 0 0 0\nvt 0 0\nvt 1 1\nf 1/1 1/2 1/1\n' >"$TMP/r.obj"

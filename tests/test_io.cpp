@@ -755,12 +755,12 @@ TEST_CASE("PLY errors", "[io]") {
 TEST_CASE("read_constraints reads vertex targets", "[io]") {
   TempDir dir;
   const std::string path = dir.file("c.txt",
-                                    "# vertex u v\n\n3 0.5 0.25\n7\t-1e-3   1e300  # pinned corner\n"
+                                    "# vertex u v\n\n3 0.5 0.25\n7\t-1e-3   1e25  # pinned corner, at the bound\n"
                                     "3 0.5 0.25\n0 0.1 0.30000000000000004\n");
   const ConstraintMap constraints = read_constraints(path, 10);
   REQUIRE(constraints.size() == 3);
   CHECK(constraints.at(3) == Eigen::Vector2d(0.5, 0.25));
-  CHECK(constraints.at(7) == Eigen::Vector2d(-1e-3, 1e300));
+  CHECK(constraints.at(7) == Eigen::Vector2d(-1e-3, 1e25));
   CHECK(same_bits(constraints.at(0).y(), 0.30000000000000004));
 
   CHECK(read_constraints(dir.file("empty.txt", ""), 10).empty());
@@ -802,6 +802,11 @@ TEST_CASE("read_constraints errors", "[io]") {
   SECTION("NaN target") {
     const std::string path = constraints("2 0 nan\n");
     REQUIRE_THROWS_WITH(read_constraints(path, 10), Contains(path + ":1: target (0, nan) of vertex 2 is not finite"));
+  }
+  SECTION("target beyond the supported range") {
+    const std::string path = constraints("1 0 0\n2 0 -2e25\n");
+    REQUIRE_THROWS_WITH(read_constraints(path, 10),
+                        Contains(path + ":2: target (0, -2e+25) of vertex 2 is beyond the supported range"));
   }
   SECTION("extra tokens") {
     const std::string path = constraints("1 0 0 0\n");

@@ -46,6 +46,10 @@
 
 namespace injective_param {
 
+// The largest |coordinate| of a vertex and |u|, |v| of a target that are accepted (validate_disk_mesh,
+// validate_constraints; read_constraints names the line).
+inline constexpr double largest_coordinate = 1e25;
+
 struct MeshTraits : OpenMesh::DefaultTraits {
   using Point = OpenMesh::Vec3d;
   using Normal = OpenMesh::Vec3d;
