@@ -392,11 +392,14 @@ struct Pipeline {
     // Options::pull_methods in turn.
     Goals routes[3] = {{Route::straight, {}, {}}, {Route::farthest_first, {}, {}}, {Route::turning, {}, {}}};
     std::vector<Attempt> attempts(1);
-    for (const SdMethod method : options.pull_methods)
-      for (Goals& route : routes) {
-        if (!takes(route.route)) continue;  // it would repeat the straight pulls
-        for (const double strength : options.pull_strengths) attempts.push_back({&route, method, strength});
-      }
+    // No flip to remove: the jump certifies, and a pull started beside it would only hold it up
+    // (joining a cancelled pull waits for its current Newton step).
+    if (move.flips_after > 0)
+      for (const SdMethod method : options.pull_methods)
+        for (Goals& route : routes) {
+          if (!takes(route.route)) continue;  // it would repeat the straight pulls
+          for (const double strength : options.pull_strengths) attempts.push_back({&route, method, strength});
+        }
     const int first = attempt;
     auto run_one = [&](int i, const StageControl& worker_control) {
       Pipeline worker{V, F, constraints, options, worker_control, {}, mesh_rest, boundary_loop, first + i};
