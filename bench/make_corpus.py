@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Builds the benchmark corpus of injective_param from CGAL's data meshes (Debian's libcgal-demo).
 
-    python3 bench/make_corpus.py [--subset smoke|full|scaling|all] [--corpus-dir DIR]
+    python3 bench/make_corpus.py [--subset smoke|full|scaling|all|heldout] [--corpus-dir DIR]
                                  [--ip-corpus PATH] [--jobs N]
 
 The geometry is done by `ip-corpus` (bench/corpus_tool.cpp); this script picks the sources,
@@ -12,6 +12,9 @@ Subsets: `smoke` = the ~10 small cases ctest runs; `full` = every corpus case (3
 regimes x 2 seeds, the smoke cases among them); `scaling` = nefertiti at Loop levels 1..5 under
 one constraint file; `all` = full + scaling. A corpus built for a subset contains only that
 subset's rows; the runner rebuilds when it needs more (see bench/README.md).
+`heldout` is not part of the benchmark: 16 disks from 13 other CGAL meshes, one seed per regime
+(80 cases), in its own directory (default bench/corpus-heldout), to see how the benchmark's
+figures carry over to meshes the solver was not tuned on. Its figures never go into the READMEs.
 
 The source meshes come from /usr/share/doc/libcgal-dev/data.tar.gz when libcgal-demo is
 installed; otherwise `apt-get download libcgal-demo` fetches the .deb into DIR/cache/deb and
@@ -50,6 +53,14 @@ AS_IS = ["nefertiti", "mushroom", "three_peaks", "lion-head", "blob", "mesh_with
 CLOSED = ["cow", "bull", "camel", "homer", "fandisk", "bunny00", "armadillo"]
 PATCH_SOURCES = CLOSED + ["lion-head"]   # two grown patches from each
 PATCHES_PER_SOURCE = 2
+# The held-out set: other CGAL meshes that are disks or closed genus-0 surfaces, one patch from
+# each of the three largest closed ones. Nothing may be tuned on them (a held-out set that has
+# been tuned on no longer tells anything): look at their failures, do not fit to them.
+HELDOUT_AS_IS = ["cylinder", "cylinder_locally_refined", "mannequin-devil", "plane", "poly2"]
+HELDOUT_CLOSED = ["hand", "dino", "triceratops", "retinal", "blobby", "cactus", "bear_bis", "handle"]
+HELDOUT_PATCH_SOURCES = ["dino", "triceratops", "bear_bis"]
+HELDOUT_DIR = REPO / "bench" / "corpus-heldout"
+FILE_NAMES = {"poly2": "poly2x^2+y^2-0.062500"}   # data/meshes/ names that would make poor case ids
 PATCH_MIN_FACES = 2000
 PATCH_MAX_FACES = 30000
 PATCH_MAX_FRACTION = 0.8
@@ -80,14 +91,19 @@ MANIFEST_FIELDS = ["case_id", "set", "smoke", "source", "making", "disk_id", "le
                    "reference_file", "constraints_file", "regime", "replicate", "seed", "detail", "constraints",
                    "vertices", "faces", "disk_params"]
 
-SUBSETS = ["smoke", "full", "scaling", "all"]
+SUBSETS = ["smoke", "full", "scaling", "all", "heldout"]
+BENCHMARK_SUBSETS = ["smoke", "full", "scaling", "all"]   # one corpus, of which each is a part
 
 
 def covers(built, wanted):
     """Whether a corpus built for subset `built` contains every case of subset `wanted`."""
     contents = {"smoke": {"smoke"}, "full": {"smoke", "full"}, "scaling": {"scaling"},
-                "all": {"smoke", "full", "scaling", "all"}}
+                "all": {"smoke", "full", "scaling", "all"}, "heldout": {"heldout"}}
     return wanted in contents.get(built, set())
+
+
+def default_corpus_dir(subset):
+    return HELDOUT_DIR if subset == "heldout" else DEFAULT_CORPUS_DIR
 
 
 def log(message):
@@ -169,7 +185,7 @@ def obtain_sources(cache, names):
     mesh_dir = cache / "meshes"
     mesh_dir.mkdir(parents=True, exist_ok=True)
     paths = {name: mesh_dir / f"{name}.off" for name in names}
-    missing = {f"data/meshes/{name}.off": name for name, p in paths.items() if not p.is_file()}
+    missing = {f"data/meshes/{FILE_NAMES.get(name, name)}.off": name for name, p in paths.items() if not p.is_file()}
     tarball = None
     if missing:
         tarball = locate_tarball(cache)
@@ -283,14 +299,14 @@ def case_seed(disk_id, regime, replicate):
     return zlib.crc32(f"{disk_id}/{regime}/{replicate}".encode())
 
 
-def plan_disks(sources):
+def plan_disks(sources, as_is=AS_IS, closed=CLOSED, patch_sources=PATCH_SOURCES, patches_per_source=PATCHES_PER_SOURCE):
     """The corpus disks: dicts with id, source, making, params (sources: name -> OFF path)."""
-    disks = [dict(id=name, source=name, making="as_is", params="") for name in AS_IS]
-    disks += [dict(id=f"{name}-cut", source=name, making="cut", params="") for name in CLOSED]
-    for name in PATCH_SOURCES:
+    disks = [dict(id=name, source=name, making="as_is", params="") for name in as_is]
+    disks += [dict(id=f"{name}-cut", source=name, making="cut", params="") for name in closed]
+    for name in patch_sources:
         _, faces = off_counts(sources[name])
         hi = min(PATCH_MAX_FACES, int(PATCH_MAX_FRACTION * faces))
-        for k in range(1, PATCHES_PER_SOURCE + 1):
+        for k in range(1, patches_per_source + 1):
             rng = stable_rng("patch", name, k)
             target = int(round(math.exp(math.log(PATCH_MIN_FACES) +
                                         rng.random() * (math.log(hi) - math.log(PATCH_MIN_FACES)))))
@@ -310,12 +326,14 @@ def plan(subset, sources):
         disks.sort(key=lambda d: AS_IS.index(d["id"]))
     elif subset in ("full", "all"):
         disks = plan_disks(sources)
+    elif subset == "heldout":
+        disks = plan_disks(sources, HELDOUT_AS_IS, HELDOUT_CLOSED, HELDOUT_PATCH_SOURCES, 1)
     else:
         disks = []
     cases = []
     for disk in disks:
         for regime in REGIMES:
-            for k in REPLICATES:
+            for k in (REPLICATES[:1] if subset == "heldout" else REPLICATES):
                 if subset == "smoke" and (disk["id"], regime, k) not in smoke:
                     continue
                 case_id = f"{disk['id']}.{regime}.{k}"
@@ -371,6 +389,8 @@ def build(subset="all", corpus_dir=DEFAULT_CORPUS_DIR, ip_corpus=None, jobs=1, c
         names = sorted({d for d, _, _ in SMOKE})
     elif subset == "scaling":
         names = [SCALING_SOURCE]
+    elif subset == "heldout":
+        names = HELDOUT_AS_IS + HELDOUT_CLOSED
     else:
         names = AS_IS + CLOSED
     sources, tarball = obtain_sources(cache, names)
@@ -480,13 +500,13 @@ def git_describe():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--subset", choices=SUBSETS, default="all")
-    parser.add_argument("--corpus-dir", default=str(DEFAULT_CORPUS_DIR))
+    parser.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout for heldout)")
     parser.add_argument("--cache-dir", help="where the CGAL meshes are extracted (default: CORPUS_DIR/cache)")
     parser.add_argument("--ip-corpus", help="path of the ip-corpus executable (default: build/bench/ip-corpus)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel ip-corpus processes")
     args = parser.parse_args(argv)
     try:
-        build(args.subset, args.corpus_dir, args.ip_corpus, args.jobs, args.cache_dir)
+        build(args.subset, args.corpus_dir or default_corpus_dir(args.subset), args.ip_corpus, args.jobs, args.cache_dir)
     except CorpusError as error:
         print(f"make_corpus: error: {error}", file=sys.stderr)
         return 1

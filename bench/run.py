@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Runs injective_param's benchmark: every case in its own process, every result re-certified.
 
-    python3 bench/run.py [--subset smoke|full|scaling|all] [--time-limit S] [--jobs N]
+    python3 bench/run.py [--subset smoke|full|scaling|all|heldout] [--time-limit S] [--jobs N]
                          [--cli PATH] [--ip-corpus PATH] [--corpus-dir DIR] [--out DIR]
                          [--build-corpus] [--filter REGEX] [--max-vertices N] [--solve-args ARGS]
                          [--update-readme]
@@ -862,6 +862,13 @@ def ensure_corpus(args):
         log(f"the corpus in {corpus_dir} was built by another ip-corpus (at {info.get('git_commit', '?')}): "
             "building it again with this one")
     if stale or args.build_corpus or not manifest.exists() or not built or not make_corpus.covers(built, args.subset):
+        # The held-out corpus and the benchmark's are different sets of meshes: building one where
+        # the other is would delete it.
+        if built and (built == "heldout") != (args.subset == "heldout"):
+            raise make_corpus.CorpusError(
+                f"{corpus_dir} holds the {'held-out' if built == 'heldout' else 'benchmark'} corpus, not the "
+                f"{'held-out' if args.subset == 'heldout' else 'benchmark'} one that --subset {args.subset} needs: "
+                "pass another --corpus-dir")
         need = args.subset
         if built and not args.build_corpus and built != "smoke" and not make_corpus.covers(args.subset, built):
             need = "all"   # keep what was there and add what is missing
@@ -884,7 +891,7 @@ def main(argv=None):
     p.add_argument("--cli", help="injective-param executable (default: build/injective-param)")
     p.add_argument("--ip-corpus", help="ip-corpus executable, for building the corpus")
     p.add_argument("--rss-helper", help="ip-peak-rss executable (default: next to ip-corpus)")
-    p.add_argument("--corpus-dir", default=str(make_corpus.DEFAULT_CORPUS_DIR))
+    p.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout for --subset heldout)")
     p.add_argument("--corpus-jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--build-corpus", action="store_true", help="rebuild the corpus for the subset first")
     p.add_argument("--out", default=str(REPO / "bench" / "results"), help="results directory")
@@ -902,6 +909,12 @@ def main(argv=None):
     p.add_argument("--known-failures", metavar="FILE",
                    help="case ids (one per line, # comments) expected to fail: exit 0 when exactly these fail")
     args = p.parse_args(argv)
+    if args.corpus_dir is None:
+        args.corpus_dir = str(make_corpus.default_corpus_dir(args.subset))
+    if args.update_readme and args.subset == "heldout":
+        print("run.py: error: --update-readme publishes the benchmark's figures; the held-out set's stay in "
+              "its run directory", file=sys.stderr)
+        return 1
 
     try:
         cli = make_corpus.find_tool(args.cli, "injective-param")
@@ -930,7 +943,7 @@ def main(argv=None):
     if run_dir.exists():
         shutil.rmtree(run_dir)
     (run_dir / "cases").mkdir(parents=True)
-    full_corpus = (args.subset in ("full", "all") and not args.filter and args.max_vertices is None)
+    full_corpus = (args.subset in ("full", "all", "heldout") and not args.filter and args.max_vertices is None)
     command = "python3 bench/run.py " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     info = {"subset": args.subset, "full_corpus": full_corpus, "command": command,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
