@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <numeric>
 #include <sstream>
 #include <tuple>
@@ -90,10 +91,20 @@ Mesh build_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   Mesh mesh;
   mesh.reserve(V.rows(), 3 * F.rows(), F.rows());
   // OpenMesh prints "complex edge" for each refused face; we throw a better message instead.
+  // omerr() is one process-wide stream: builds on several threads share one silence, counted,
+  // so that none turns it back on while another is still adding faces.
   struct QuietOpenMesh {
-    bool was_enabled = omerr().is_enabled();
-    QuietOpenMesh() { omerr().disable(); }
-    ~QuietOpenMesh() { if (was_enabled) omerr().enable(); }
+    static std::mutex& mutex() { static std::mutex m; return m; }
+    static int& depth() { static int d = 0; return d; }
+    static bool& was_enabled() { static bool e = false; return e; }
+    QuietOpenMesh() {
+      const std::lock_guard<std::mutex> lock(mutex());
+      if (depth()++ == 0) was_enabled() = omerr().is_enabled(), omerr().disable();
+    }
+    ~QuietOpenMesh() {
+      const std::lock_guard<std::mutex> lock(mutex());
+      if (--depth() == 0 && was_enabled()) omerr().enable();
+    }
   } quiet;
   std::vector<Mesh::VertexHandle> handles(V.rows());
   for (Eigen::Index i = 0; i < V.rows(); ++i)

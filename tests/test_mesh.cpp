@@ -1,9 +1,13 @@
 #include <injective_param/mesh.hpp>
 
+#include <OpenMesh/Core/System/omstream.hh>
 #include <catch2/catch.hpp>
 
+#include <atomic>
 #include <cmath>
 #include <limits>
+#include <thread>
+#include <vector>
 
 using namespace injective_param;
 using Catch::Contains;
@@ -54,6 +58,32 @@ TEST_CASE("build_mesh names the face that makes the mesh non-manifold", "[mesh]"
   Eigen::MatrixXi F(3, 3);
   F << 0, 1, 2, 1, 0, 3, 0, 1, 4;  // edge (0, 1) in three faces
   REQUIRE_THROWS_WITH(build_mesh(V, F), Contains("face 2") && Contains("non-manifold edge") && Contains("(0, 1)"));
+}
+
+// build_mesh silences OpenMesh's error stream while it adds faces. That stream is one per process:
+// builds on several threads at once must leave it as they found it (one thread's turning it back
+// on between another's looking and its turning off used to leave it off for good).
+TEST_CASE("build_mesh on several threads leaves OpenMesh's error stream on", "[mesh]") {
+  Eigen::MatrixXd V(5, 3);
+  V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1;
+  Eigen::MatrixXi F(3, 3);
+  F << 0, 1, 2, 1, 0, 3, 0, 1, 4;  // refused at face 2
+  REQUIRE(omerr().is_enabled());
+  std::vector<std::thread> threads;
+  std::atomic<int> refused{0};
+  for (int t = 0; t < 4; ++t)
+    threads.emplace_back([&] {
+      for (int i = 0; i < 2000; ++i) {
+        try {
+          build_mesh(V, F);
+        } catch (const InputError&) {
+          ++refused;
+        }
+      }
+    });
+  for (std::thread& thread : threads) thread.join();
+  CHECK(omerr().is_enabled());
+  CHECK(refused > 0);
 }
 
 TEST_CASE("analyze_topology counts loops, components and Euler characteristic", "[mesh]") {
