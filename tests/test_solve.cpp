@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <functional>
 #include <limits>
+#include <stdexcept>
 
 using namespace injective_param;
 
@@ -308,6 +309,18 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
       CHECK(reports[i].stage == calls[i].stage);
       CHECK(reports[i].attempt == calls[i].attempt);
     }
+  }
+
+  // A progress callback that throws ends the solve with that exception, whichever thread made
+  // the report (attempt 2 is a pull, run beside the jump with two threads).
+  for (const int threads : {1, 2}) {
+    Options throwing = options;
+    throwing.threads = threads;
+    throwing.progress = [](const Progress& p) {
+      if (p.attempt == 2) throw std::runtime_error("stopped at attempt 2");
+    };
+    INFO(threads << " thread(s)");
+    CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, throwing), "stopped at attempt 2");
   }
 
   options.pull_strengths = {1, -2};

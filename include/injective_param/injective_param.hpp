@@ -114,7 +114,8 @@ struct Options {
                     // it). With OpenBLAS's serial build, which is not safe to call from two
                     // threads at once, always 1
   std::function<void(const Progress&)> progress;  // called one call at a time, from the calling
-                    // thread or, with threads > 1, from one of solve()'s own
+                    // thread or, with threads > 1, from one of solve()'s own; an exception it
+                    // throws stops the solve and leaves solve() as it was thrown (a way to cancel)
 };
 
 struct Result {
