@@ -18,8 +18,9 @@
 //                            properties u v (or s t, texture_u texture_v). OFF: none -> error.
 //   read_constraints(path, n)    lines `vertex_index u v`; `#` comments (also trailing) and blank
 //                            lines skipped. Errors: bad syntax, index outside [0, n), non-finite
-//                            target or one beyond largest_coordinate (mesh.hpp), one vertex with two different targets, two vertices with one
-//                            target. A repeated identical line is accepted; an empty file is valid.
+//                            target or one beyond largest_coordinate (mesh.hpp), one vertex with
+//                            two different targets, two vertices with one target. A repeated
+//                            identical line is accepted; an empty file is valid.
 //   write_obj(path, V, F, UV)    `v` lines in order, one `vt` per vertex (vt index = vertex
 //                            index), `f a/a b/b c/c`, every number printed as %.17g so that a
 //                            UV written and read back is bit-identical. Written as
