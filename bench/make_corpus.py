@@ -59,6 +59,8 @@ PATCHES_PER_SOURCE = 2
 HELDOUT_AS_IS = ["cylinder", "cylinder_locally_refined", "mannequin-devil", "plane", "poly2"]
 HELDOUT_CLOSED = ["hand", "dino", "triceratops", "retinal", "blobby", "cactus", "bear_bis", "handle"]
 HELDOUT_PATCH_SOURCES = ["dino", "triceratops", "bear_bis"]
+HELDOUT_PATCHES_PER_SOURCE = 1
+HELDOUT_REPLICATES = [1]
 HELDOUT_DIR = REPO / "bench" / "corpus-heldout"
 FILE_NAMES = {"poly2": "poly2x^2+y^2-0.062500"}   # data/meshes/ names that would make poor case ids
 PATCH_MIN_FACES = 2000
@@ -92,7 +94,6 @@ MANIFEST_FIELDS = ["case_id", "set", "smoke", "source", "making", "disk_id", "le
                    "vertices", "faces", "disk_params"]
 
 SUBSETS = ["smoke", "full", "scaling", "all", "heldout"]
-BENCHMARK_SUBSETS = ["smoke", "full", "scaling", "all"]   # one corpus, of which each is a part
 
 
 def covers(built, wanted):
@@ -327,13 +328,13 @@ def plan(subset, sources):
     elif subset in ("full", "all"):
         disks = plan_disks(sources)
     elif subset == "heldout":
-        disks = plan_disks(sources, HELDOUT_AS_IS, HELDOUT_CLOSED, HELDOUT_PATCH_SOURCES, 1)
+        disks = plan_disks(sources, HELDOUT_AS_IS, HELDOUT_CLOSED, HELDOUT_PATCH_SOURCES, HELDOUT_PATCHES_PER_SOURCE)
     else:
         disks = []
     cases = []
     for disk in disks:
         for regime in REGIMES:
-            for k in (REPLICATES[:1] if subset == "heldout" else REPLICATES):
+            for k in (HELDOUT_REPLICATES if subset == "heldout" else REPLICATES):
                 if subset == "smoke" and (disk["id"], regime, k) not in smoke:
                     continue
                 case_id = f"{disk['id']}.{regime}.{k}"

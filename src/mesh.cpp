@@ -94,16 +94,24 @@ Mesh build_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   // omerr() is one process-wide stream: builds on several threads share one silence, counted,
   // so that none turns it back on while another is still adding faces.
   struct QuietOpenMesh {
-    static std::mutex& mutex() { static std::mutex m; return m; }
-    static int& depth() { static int d = 0; return d; }
-    static bool& was_enabled() { static bool e = false; return e; }
+    struct Shared {
+      std::mutex mutex;
+      int builds = 0;  // silenced while > 0
+      bool was_enabled = false;
+    };
+    static Shared& shared() {
+      static Shared s;
+      return s;
+    }
     QuietOpenMesh() {
-      const std::lock_guard<std::mutex> lock(mutex());
-      if (depth()++ == 0) was_enabled() = omerr().is_enabled(), omerr().disable();
+      Shared& s = shared();
+      const std::lock_guard<std::mutex> lock(s.mutex);
+      if (s.builds++ == 0) s.was_enabled = omerr().is_enabled(), omerr().disable();
     }
     ~QuietOpenMesh() {
-      const std::lock_guard<std::mutex> lock(mutex());
-      if (--depth() == 0 && was_enabled()) omerr().enable();
+      Shared& s = shared();
+      const std::lock_guard<std::mutex> lock(s.mutex);
+      if (--s.builds == 0 && s.was_enabled) omerr().enable();
     }
   } quiet;
   std::vector<Mesh::VertexHandle> handles(V.rows());
