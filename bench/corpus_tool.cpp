@@ -14,13 +14,17 @@
 //   ip-corpus constraints MESH REF.obj REGIME SEED OUT.constraints
 //                                                constrained vertices (pairwise graph distance >= 3)
 //                                                and distinct targets for one regime: perturb, fold,
-//                                                boundary, similarity, dense.
+//                                                boundary, similarity, dense, or twist: targets read
+//                                                off an injective layout (twisted_layout), which is
+//                                                certified and written beside OUT as
+//                                                NAME.witness.obj: the case is feasible.
 // Every command prints one line `key=value ...` describing what it made, for the manifest.
 // Randomness is a seeded mt19937_64 mapped to doubles by hand, so a seed means the same case on
 // every platform.
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/mesh.hpp>
+#include <injective_param/verify.hpp>
 
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
 
@@ -311,23 +315,148 @@ int cmd_reference(const std::string& in, const std::string& out) {
 
 // Chooses up to `count` vertices among `candidates` (in random order), no two within graph
 // distance 2 of each other, so no face or edge joins two constrained vertices.
+// `chosen`: vertices already constrained (kept, and counted).
 std::vector<int> pick_spread(const std::vector<std::vector<int>>& adjacency, std::vector<int> candidates, int count,
-                             Rng& rng) {
+                             Rng& rng, std::vector<int> chosen = {}) {
   for (size_t i = candidates.size(); i > 1; --i) std::swap(candidates[i - 1], candidates[rng.integer(0, static_cast<int>(i) - 1)]);
   std::vector<char> blocked(adjacency.size(), 0);
-  std::vector<int> chosen;
-  for (int v : candidates) {
-    if (static_cast<int>(chosen.size()) == count) break;
-    if (blocked[v]) continue;
-    chosen.push_back(v);
+  auto block = [&](int v) {
     blocked[v] = 1;
     for (int w : adjacency[v]) {
       blocked[w] = 1;
       for (int x : adjacency[w]) blocked[x] = 1;
     }
+  };
+  for (int v : chosen) block(v);
+  for (int v : candidates) {
+    if (static_cast<int>(chosen.size()) >= count) break;
+    if (blocked[v]) continue;
+    chosen.push_back(v);
+    block(v);
   }
   std::sort(chosen.begin(), chosen.end());
   return chosen;
+}
+
+// Vertices at graph distance exactly `d` from v.
+std::vector<int> ring(const std::vector<std::vector<int>>& adjacency, int v, int d) {
+  std::vector<int> front{v}, seen{v};
+  for (int k = 0; k < d; ++k) {
+    std::vector<int> next;
+    for (int u : front)
+      for (int w : adjacency[u])
+        if (std::find(seen.begin(), seen.end(), w) == seen.end()) seen.push_back(w), next.push_back(w);
+    front = std::move(next);
+  }
+  return front;
+}
+
+// The `twist` regime's layout: R moved everywhere, then twisted locally around close pairs.
+// Everywhere: an area-preserving stretch by 1.2-1.6 along a random axis, then one wide twist
+// (radius 0.3-0.6 of the diagonal, 45-120 degrees either way) about a random vertex. Locally: up
+// to `count` disjoint twists, each centred midway between two interior vertices 3 edges apart
+// (its `pairs` entry), radius 6-10 local edge lengths, 150-220 degrees either way, its disk off
+// the boundary. A twist turns the points at distance r from its centre by angle·(1 - r/radius)²:
+// a homeomorphism of the plane, so the layout stays injective unless a triangle flips or (the
+// wide twist, which may move the boundary) two boundary edges cross. A twist that would is tried
+// again at 85% and 70% of its angle, then dropped; the caller certifies the result exactly.
+Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi& F,
+                                const std::vector<std::vector<int>>& adjacency, const std::vector<char>& on_boundary,
+                                int count, Rng& rng, std::vector<std::pair<int, int>>& pairs) {
+  const int n = static_cast<int>(R.rows());
+  std::vector<std::vector<int>> faces_of(n);
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) faces_of[F(f, c)].push_back(static_cast<int>(f));
+  std::vector<int> used, order;  // vertices of some face; those off the boundary, shuffled
+  for (int v = 0; v < n; ++v)
+    if (!adjacency[v].empty()) {
+      used.push_back(v);
+      if (!on_boundary[v]) order.push_back(v);
+    }
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.integer(0, static_cast<int>(i) - 1)]);
+
+  const double axis = rng.uniform(0, M_PI), stretch = rng.uniform(1.2, 1.6);
+  const Eigen::Matrix2d turn = Eigen::Rotation2Dd(axis).toRotationMatrix();
+  const Eigen::Matrix2d affine = turn * Eigen::Vector2d(stretch, 1 / stretch).asDiagonal() * turn.transpose();
+  Eigen::MatrixX2d W = R * affine.transpose();
+
+  // W twisted about `centre`, or nothing (empty) when a face of a moved vertex stops being positive.
+  auto twisted = [&](const Eigen::Vector2d& centre, double radius, double angle, bool* moved_boundary) {
+    Eigen::MatrixX2d trial = W;
+    std::vector<int> inside;
+    for (int u : used) {
+      const Eigen::Vector2d d = W.row(u).transpose() - centre;
+      if (d.norm() >= radius) continue;
+      const double s = 1 - d.norm() / radius;
+      trial.row(u) = (centre + Eigen::Rotation2Dd(angle * s * s) * d).transpose();
+      inside.push_back(u);
+      *moved_boundary = *moved_boundary || on_boundary[u];
+    }
+    for (int u : inside)
+      for (int f : faces_of[u]) {
+        const Eigen::Vector2d a = trial.row(F(f, 0)), b = trial.row(F(f, 1)), c = trial.row(F(f, 2));
+        if ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x() <= 0) return Eigen::MatrixX2d();
+      }
+    return trial;
+  };
+
+  const Eigen::Vector2d lo = W.colwise().minCoeff(), hi = W.colwise().maxCoeff();
+  const Eigen::Vector2d wide_centre = W.row(used[rng.integer(0, static_cast<int>(used.size()) - 1)]).transpose();
+  const double wide_radius = rng.uniform(0.3, 0.6) * (hi - lo).norm();
+  const double wide_angle = (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(45, 120) * M_PI / 180;
+  for (double scale : {1.0, 0.85, 0.7}) {
+    bool moved_boundary = false;
+    const Eigen::MatrixX2d trial = twisted(wide_centre, wide_radius, scale * wide_angle, &moved_boundary);
+    if (trial.rows() > 0 && (!moved_boundary || ip::verify(F, trial).injective)) {
+      W = trial;
+      break;
+    }
+  }
+
+  std::vector<std::pair<Eigen::Vector2d, double>> twists;  // centre, radius
+  std::vector<char> paired(n, 0);
+  const int tries = std::min<int>(static_cast<int>(order.size()), 100 * count);
+  for (int i = 0; i < tries && static_cast<int>(pairs.size()) < count; ++i) {
+    const int v = order[i];
+    if (paired[v]) continue;
+    std::vector<int> far;
+    for (int w : ring(adjacency, v, 3))
+      if (!on_boundary[w] && !paired[w]) far.push_back(w);
+    if (far.empty()) continue;
+    const int w = far[rng.integer(0, static_cast<int>(far.size()) - 1)];
+    double edge_sum = 0;
+    int edges = 0;
+    for (int u : {v, w})
+      for (int x : adjacency[u]) edge_sum += (W.row(u) - W.row(x)).norm(), ++edges;
+    const double radius = rng.uniform(6, 10) * edge_sum / edges;
+    const double angle = (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(150, 220) * M_PI / 180;
+    const Eigen::Vector2d centre = 0.5 * (W.row(v) + W.row(w)).transpose();
+    bool apart = true;
+    for (const auto& [c, r] : twists) apart = apart && (centre - c).norm() >= radius + r;
+    if (!apart) continue;
+    for (double scale : {1.0, 0.85, 0.7}) {
+      bool moved_boundary = false;
+      const Eigen::MatrixX2d trial = twisted(centre, radius, scale * angle, &moved_boundary);
+      if (moved_boundary) break;
+      if (trial.rows() == 0) continue;
+      W = trial;
+      twists.push_back({centre, radius});
+      pairs.push_back({v, w});
+      paired[v] = paired[w] = 1;
+      break;
+    }
+  }
+  return W;
+}
+
+// Largest turn (degrees) of the segment joining a pair, from layout A to layout B.
+double largest_turn(const Eigen::MatrixX2d& A, const Eigen::MatrixX2d& B, const std::vector<std::pair<int, int>>& pairs) {
+  double largest = 0;
+  for (const auto& [v, w] : pairs) {
+    const Eigen::Vector2d a = A.row(w) - A.row(v), b = B.row(w) - B.row(v);
+    largest = std::max(largest, std::abs(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b))) * 180 / M_PI);
+  }
+  return largest;
 }
 
 int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, const std::string& regime,
@@ -359,6 +488,7 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
   std::vector<int> chosen;
   std::vector<Eigen::Vector2d> targets;
   std::string detail;
+  Eigen::MatrixX2d witness;  // twist: an injective layout that meets every target
   // Random targets keep every pair at least a quarter of its reference distance apart (times the
   // similarity's scale): two targets drawn almost onto each other would ask for a 100-fold
   // compression of the mesh between them, a test of the draw rather than of the solver.
@@ -423,14 +553,35 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     draw_separated(picked, scale, [&](int v) -> Eigen::Vector2d {
       return scale * rotation * R.row(v).transpose() + shift + diagonal * 0.02 * rng.uniform() * random_direction();
     });
+  } else if (regime == "twist") {
+    std::vector<std::pair<int, int>> pairs;
+    witness = twisted_layout(R, mesh.F, adjacency, on_boundary, rng.integer(4, 8), rng, pairs);
+    std::vector<int> paired;
+    for (const auto& [v, w] : pairs) paired.push_back(v), paired.push_back(w);
+    chosen = pick_spread(adjacency, all, rng.integer(40, 80), rng, paired);
+    for (int v : chosen) targets.push_back(witness.row(v).transpose());
+    char text[64];
+    std::snprintf(text, sizeof text, "pairs=%d,turn=%.0f", static_cast<int>(pairs.size()), largest_turn(R, witness, pairs));
+    detail = text;
   } else {
-    throw std::runtime_error("unknown regime '" + regime + "' (perturb, fold, boundary, similarity, dense)");
+    throw std::runtime_error("unknown regime '" + regime + "' (perturb, fold, boundary, similarity, dense, twist)");
   }
   if (chosen.empty()) throw std::runtime_error("no vertex could be constrained");
   for (size_t i = 0; i < targets.size(); ++i)
     for (size_t j = 0; j < i; ++j)
       if ((targets[i] - targets[j]).norm() < 1e-9 * diagonal) throw std::runtime_error("two targets coincide");
 
+  std::string witness_path;
+  if (witness.rows() > 0) {
+    ip::ConstraintMap map;
+    for (size_t i = 0; i < chosen.size(); ++i) map.emplace(chosen[i], targets[i]);
+    const ip::Certificate certificate = ip::verify(mesh.V, mesh.F, witness, map);
+    if (!certificate.success()) throw std::runtime_error("the twisted layout is not injective: " + certificate.summary());
+    const std::string suffix = ".constraints";
+    const bool named = out.size() > suffix.size() && out.compare(out.size() - suffix.size(), suffix.size(), suffix) == 0;
+    witness_path = (named ? out.substr(0, out.size() - suffix.size()) : out) + ".witness.obj";
+    ip::write_obj(witness_path, mesh.V, mesh.F, witness);
+  }
   FILE* file = std::fopen(out.c_str(), "w");
   if (!file) throw std::runtime_error("cannot write " + out);
   std::fprintf(file, "# regime %s%s%s, seed %llu, from the reference layout %s\n", regime.c_str(),

@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # The corpus builder's error messages: each bad call of ip-corpus gives one `error:` line that
-# names the argument or file at fault and exits 1, and writes no output file.
-# Usage: corpus_tool_test.sh PATH/TO/ip-corpus SOURCE_DIR
+# names the argument or file at fault and exits 1, and writes no output file. And the twist
+# regime's claim, checked by the CLI: its witness layout is injective and meets every target,
+# and the solver certifies the case.
+# Usage: corpus_tool_test.sh PATH/TO/ip-corpus SOURCE_DIR PATH/TO/injective-param
 set -u
 TOOL=$1
 SRC=$2
+CLI=$3
 DISK=$SRC/tests/data/grid.obj
 TMP=$(mktemp -d)
 trap 'rm -rf "$TMP"' EXIT
@@ -34,5 +37,14 @@ expect_no_output 1 "^error: unknown regime 'wobble'" -- "$TOOL" constraints "$DI
 expect_no_output 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got '-3'" -- "$TOOL" constraints "$DISK" "$TMP/ref.obj" perturb -3 "$TMP/out"
 "$TOOL" reference "$SRC/examples/data/saddle.obj" "$TMP/other.obj" >/dev/null || ko "reference of saddle.obj"
 expect_no_output 1 "^error: $TMP/other.obj is not a layout of $DISK" -- "$TOOL" constraints "$DISK" "$TMP/other.obj" perturb 1 "$TMP/out"
+
+# sphere_cap, seed 3: two twisted pairs, one turned by 177 degrees (a swap), 65 constraints.
+CAP=$SRC/examples/data/sphere_cap.off
+"$TOOL" reference "$CAP" "$TMP/cap.ref.obj" >/dev/null || ko "reference of $CAP"
+expect 0 '^constraints=[0-9]+ detail=pairs=[1-9][0-9]*,turn=1[2-9][0-9]$' -- \
+  "$TOOL" constraints "$CAP" "$TMP/cap.ref.obj" twist 3 "$TMP/cap.twist.constraints"
+expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.twist.witness.obj"
+expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.twist.constraints" -o "$TMP/cap.out.obj"
+expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.out.obj"
 
 summary corpus_tool_test

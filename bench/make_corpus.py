@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Builds the benchmark corpus of injective_param from CGAL's data meshes (Debian's libcgal-demo).
 
-    python3 bench/make_corpus.py [--subset smoke|full|scaling|all|heldout] [--corpus-dir DIR]
+    python3 bench/make_corpus.py [--subset smoke|full|scaling|all|heldout|feasible] [--corpus-dir DIR]
                                  [--ip-corpus PATH] [--jobs N]
 
 The geometry is done by `ip-corpus` (bench/corpus_tool.cpp); this script picks the sources,
@@ -15,6 +15,11 @@ subset's rows; the runner rebuilds when it needs more (see bench/README.md).
 `heldout` is not part of the benchmark: 16 disks from 13 other CGAL meshes, one seed per regime
 (80 cases), in its own directory (default bench/corpus-heldout), to see how the benchmark's
 figures carry over to meshes the solver was not tuned on. Its figures never go into the READMEs.
+`feasible` is not part of the benchmark either: the corpus's 35 disks under the `twist` regime, 2
+seeds (70 cases), in bench/corpus-feasible. Its targets are read off an injective layout that
+ip-corpus certifies and writes beside them (constraints/ID.witness.obj), so every case has a
+solution: a failure there is the solver's, where one of the random regimes may ask for the
+impossible.
 
 The source meshes come from /usr/share/doc/libcgal-dev/data.tar.gz when libcgal-demo is
 installed; otherwise `apt-get download libcgal-demo` fetches the .deb into DIR/cache/deb and
@@ -62,6 +67,12 @@ HELDOUT_PATCH_SOURCES = ["dino", "triceratops", "bear_bis"]
 HELDOUT_PATCHES_PER_SOURCE = 1
 HELDOUT_REPLICATES = [1]
 HELDOUT_DIR = REPO / "bench" / "corpus-heldout"
+# Feasible by construction (ip-corpus's `twist`: stretched and twisted reference layouts, close
+# constrained pairs turned by up to 220 degrees), on the corpus's disks.
+FEASIBLE_REGIMES = ["twist"]
+FEASIBLE_DIR = REPO / "bench" / "corpus-feasible"
+# Subsets with a directory of their own, whose figures never go into the READMEs.
+SEPARATE_DIRS = {"heldout": HELDOUT_DIR, "feasible": FEASIBLE_DIR}
 FILE_NAMES = {"poly2": "poly2x^2+y^2-0.062500"}   # data/meshes/ names that would make poor case ids
 PATCH_MIN_FACES = 2000
 PATCH_MAX_FACES = 30000
@@ -93,18 +104,18 @@ MANIFEST_FIELDS = ["case_id", "set", "smoke", "source", "making", "disk_id", "le
                    "reference_file", "constraints_file", "regime", "replicate", "seed", "detail", "constraints",
                    "vertices", "faces", "disk_params"]
 
-SUBSETS = ["smoke", "full", "scaling", "all", "heldout"]
+SUBSETS = ["smoke", "full", "scaling", "all", "heldout", "feasible"]
 
 
 def covers(built, wanted):
     """Whether a corpus built for subset `built` contains every case of subset `wanted`."""
     contents = {"smoke": {"smoke"}, "full": {"smoke", "full"}, "scaling": {"scaling"},
-                "all": {"smoke", "full", "scaling", "all"}, "heldout": {"heldout"}}
+                "all": {"smoke", "full", "scaling", "all"}, "heldout": {"heldout"}, "feasible": {"feasible"}}
     return wanted in contents.get(built, set())
 
 
 def default_corpus_dir(subset):
-    return HELDOUT_DIR if subset == "heldout" else DEFAULT_CORPUS_DIR
+    return SEPARATE_DIRS.get(subset, DEFAULT_CORPUS_DIR)
 
 
 def log(message):
@@ -325,7 +336,7 @@ def plan(subset, sources):
         names = sorted({d for d, _, _ in SMOKE})
         disks = [dict(id=name, source=name, making="as_is", params="") for name in names]
         disks.sort(key=lambda d: AS_IS.index(d["id"]))
-    elif subset in ("full", "all"):
+    elif subset in ("full", "all", "feasible"):
         disks = plan_disks(sources)
     elif subset == "heldout":
         disks = plan_disks(sources, HELDOUT_AS_IS, HELDOUT_CLOSED, HELDOUT_PATCH_SOURCES, HELDOUT_PATCHES_PER_SOURCE)
@@ -333,7 +344,7 @@ def plan(subset, sources):
         disks = []
     cases = []
     for disk in disks:
-        for regime in REGIMES:
+        for regime in (FEASIBLE_REGIMES if subset == "feasible" else REGIMES):
             for k in (HELDOUT_REPLICATES if subset == "heldout" else REPLICATES):
                 if subset == "smoke" and (disk["id"], regime, k) not in smoke:
                     continue
@@ -501,7 +512,8 @@ def git_describe():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--subset", choices=SUBSETS, default="all")
-    parser.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout for heldout)")
+    parser.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout, bench/corpus-feasible for "
+                                             "heldout, feasible)")
     parser.add_argument("--cache-dir", help="where the CGAL meshes are extracted (default: CORPUS_DIR/cache)")
     parser.add_argument("--ip-corpus", help="path of the ip-corpus executable (default: build/bench/ip-corpus)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel ip-corpus processes")
