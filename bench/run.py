@@ -68,7 +68,7 @@ RESULT_FIELDS = (CASE_FIELDS +
                   "check_exit", "solver_certified", "checker_certified", "killed", "stopped_by_time",
                   "time_limit", "wall_seconds", "solver_seconds", "cpu_seconds", "check_seconds", "peak_rss_mb",
                   "flips_after_move", "remesh_rounds", "folded_constraints", "initial_energy", "reference_energy", "energy",
-                  "energy_ratio",
+                  "energy_ratio", "witness_energy",
                   "checker_energy", "flipped", "degenerate", "boundary_intersections", "constraints_satisfied",
                   "max_relative_constraint_residual"]
                  + [f"t_{s}" for s in STAGES] + ["t_other"] + [f"it_{s}" for s in STAGES]
@@ -230,6 +230,23 @@ def reference_energy(case, corpus_dir, run_dir, cli):
     return energy
 
 
+def witness_energy(case, corpus_dir, cli):
+    """SD energy of the case's witness (the `twist` regime's certified solution, beside its
+    constraints), re-certified by `check` against the case's own constraints: the solver's result
+    is compared with a layout known to meet them. None without a witness; a witness that fails
+    the check is a corpus bug, reported as such (RuntimeError)."""
+    constraints = corpus_dir / case["constraints_file"]
+    witness = constraints.with_name(constraints.name.removesuffix(".constraints") + ".witness.obj")
+    if not witness.exists():
+        return None
+    proc = subprocess.run([str(cli), "check", str(corpus_dir / case["disk_file"]), str(constraints), str(witness),
+                           "--json"], capture_output=True, text=True, timeout=600)
+    cert = json.loads(proc.stdout) if proc.stdout.strip() else {}
+    if proc.returncode != 0 or not cert.get("success"):
+        raise RuntimeError(f"the witness {witness} does not certify (check exit {proc.returncode})")
+    return cert.get("sd_energy")
+
+
 def run_case(case, corpus_dir, run_dir, cli, time_limit, grace, rss_helper, solve_args=()):
     case_dir = run_dir / "cases" / case["case_id"]
     if case_dir.exists():
@@ -275,6 +292,8 @@ def run_case(case, corpus_dir, run_dir, cli, time_limit, grace, rss_helper, solv
         r["reference_energy"] = "" if e0 is None else e0
         if isinstance(e, (int, float)) and e0:
             r["energy_ratio"] = e / e0
+        w = witness_energy(case, corpus_dir, cli)
+        r["witness_energy"] = "" if w is None else w
 
     cert = None
     if out_obj.exists():
@@ -523,6 +542,11 @@ def summarize(rows, info):
     summary["energy_ratio_median_by_regime"] = {
         g: median(num(r["energy_ratio"]) for r in corpus if r["regime"] == g and r["success"])
         for g in summary["by_regime"]}
+    # The feasible set: each certified result against its case's known solution.
+    against = [(num(r["energy"]), num(r.get("witness_energy"))) for r in corpus if r["success"]]
+    against = [(e, w) for e, w in against if e is not None and w]
+    summary["witness"] = {"cases": len(against), "at_most_witness": sum(e <= w for e, w in against),
+                          "median_energy_ratio": median(e / w for e, w in against)}
     # scaling: every level whose solve finished (certified or not) has a meaningful time
     finished = [r for r in scaling_rows if num(r["solver_seconds"]) is not None and r["failure_kind"] not in
                 ("timeout", "crash", "time_limit")]
@@ -618,6 +642,11 @@ def table(header, rows):
 def summary_markdown(s, plot_prefix="", failures_limit=None):
     lines = [f"Subset `{s['subset']}`: {s['overall']['cases']} cases. " + provenance(s), ""]
     lines += headline(s) + [""]
+    if s.get("witness", {}).get("cases"):
+        w = s["witness"]
+        lines += [f"Against each case's witness (a layout known to meet its targets): the certified result's SD "
+                  f"energy is at most the witness's in {w['at_most_witness']} of {w['cases']} cases; median "
+                  f"ratio result / witness {w['median_energy_ratio']:.3g}.", ""]
     if s["by_regime"]:
         lines += table(["regime", "cases", "certified", "success", "median energy ratio (result / reference)"],
                        [[g, b["cases"], b["certified"], pct(b["success_rate"]),
@@ -827,6 +856,7 @@ def summarize_again(run_dir, out_dir, update_readme):
         return 1
     with open(run_dir / "results.csv") as f:
         rows = list(csv.DictReader(f))
+    out_dir.mkdir(parents=True, exist_ok=True)
     summary = finish(rows, info, run_dir, out_dir, update_readme)
     for line in headline(summary):
         log(line)
