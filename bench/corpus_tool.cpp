@@ -56,6 +56,10 @@ struct Rng {
   int integer(int lo, int hi) {  // inclusive
     return lo + static_cast<int>(engine() % static_cast<unsigned long long>(hi - lo + 1));
   }
+  double sign() { return uniform() < 0.5 ? -1 : 1; }
+  void shuffle(std::vector<int>& items) {  // Fisher-Yates
+    for (size_t i = items.size(); i > 1; --i) std::swap(items[i - 1], items[integer(0, static_cast<int>(i) - 1)]);
+  }
 };
 
 void write_off(const std::string& path, const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
@@ -315,10 +319,10 @@ int cmd_reference(const std::string& in, const std::string& out) {
 
 // Chooses up to `count` vertices among `candidates` (in random order), no two within graph
 // distance 2 of each other, so no face or edge joins two constrained vertices.
-// `chosen`: vertices already constrained (kept, and counted).
+// `chosen`: vertices already constrained (kept and counted; the caller keeps them apart).
 std::vector<int> pick_spread(const std::vector<std::vector<int>>& adjacency, std::vector<int> candidates, int count,
                              Rng& rng, std::vector<int> chosen = {}) {
-  for (size_t i = candidates.size(); i > 1; --i) std::swap(candidates[i - 1], candidates[rng.integer(0, static_cast<int>(i) - 1)]);
+  rng.shuffle(candidates);
   std::vector<char> blocked(adjacency.size(), 0);
   auto block = [&](int v) {
     blocked[v] = 1;
@@ -355,11 +359,12 @@ std::vector<int> ring(const std::vector<std::vector<int>>& adjacency, int v, int
 // Everywhere: an area-preserving stretch by 1.2-1.6 along a random axis, then one wide twist
 // (radius 0.3-0.6 of the diagonal, 45-120 degrees either way) about a random vertex. Locally: up
 // to `count` disjoint twists, each centred midway between two interior vertices 3 edges apart
-// (its `pairs` entry), radius 6-10 local edge lengths, 150-220 degrees either way, its disk off
-// the boundary. A twist turns the points at distance r from its centre by angle·(1 - r/radius)²:
-// a homeomorphism of the plane, so the layout stays injective unless a triangle flips or (the
-// wide twist, which may move the boundary) two boundary edges cross. A twist that would is tried
-// again at 85% and 70% of its angle, then dropped; the caller certifies the result exactly.
+// (its `pairs` entry; pairs at least 3 edges from each other), radius 4-10 local edge lengths,
+// 150-220 degrees either way, its disk off the boundary. A twist turns the points at distance r
+// from its centre by angle·(1 - r/radius)²: a homeomorphism of the plane, so the layout stays
+// injective unless a triangle flips (exact test) or (the wide twist, which may move the
+// boundary) two boundary edges cross. A twist that would is tried again at 85% and 70% of its
+// angle, then dropped; the caller certifies the result exactly.
 Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi& F,
                                 const std::vector<std::vector<int>>& adjacency, const std::vector<char>& on_boundary,
                                 int count, Rng& rng, std::vector<std::pair<int, int>>& pairs) {
@@ -373,7 +378,7 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
       used.push_back(v);
       if (!on_boundary[v]) order.push_back(v);
     }
-  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.integer(0, static_cast<int>(i) - 1)]);
+  rng.shuffle(order);
 
   const double axis = rng.uniform(0, M_PI), stretch = rng.uniform(1.2, 1.6);
   const Eigen::Matrix2d turn = Eigen::Rotation2Dd(axis).toRotationMatrix();
@@ -384,6 +389,7 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
   auto twisted = [&](const Eigen::Vector2d& centre, double radius, double angle, bool* moved_boundary) {
     Eigen::MatrixX2d trial = W;
     std::vector<int> inside;
+    std::vector<char> touched(F.rows(), 0);
     for (int u : used) {
       const Eigen::Vector2d d = W.row(u).transpose() - centre;
       if (d.norm() >= radius) continue;
@@ -392,18 +398,19 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
       inside.push_back(u);
       *moved_boundary = *moved_boundary || on_boundary[u];
     }
+    std::vector<int> faces;
     for (int u : inside)
-      for (int f : faces_of[u]) {
-        const Eigen::Vector2d a = trial.row(F(f, 0)), b = trial.row(F(f, 1)), c = trial.row(F(f, 2));
-        if ((b - a).x() * (c - a).y() - (b - a).y() * (c - a).x() <= 0) return Eigen::MatrixX2d();
-      }
-    return trial;
+      for (int f : faces_of[u])
+        if (!touched[f]) touched[f] = 1, faces.push_back(f);
+    Eigen::MatrixXi moved(faces.size(), 3);
+    for (size_t k = 0; k < faces.size(); ++k) moved.row(k) = F.row(faces[k]);
+    return ip::count_nonpositive_triangles(moved, trial) == 0 ? trial : Eigen::MatrixX2d();
   };
 
   const Eigen::Vector2d lo = W.colwise().minCoeff(), hi = W.colwise().maxCoeff();
   const Eigen::Vector2d wide_centre = W.row(used[rng.integer(0, static_cast<int>(used.size()) - 1)]).transpose();
   const double wide_radius = rng.uniform(0.3, 0.6) * (hi - lo).norm();
-  const double wide_angle = (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(45, 120) * M_PI / 180;
+  const double wide_angle = rng.sign() * rng.uniform(45, 120) * M_PI / 180;
   for (double scale : {1.0, 0.85, 0.7}) {
     bool moved_boundary = false;
     const Eigen::MatrixX2d trial = twisted(wide_centre, wide_radius, scale * wide_angle, &moved_boundary);
@@ -414,22 +421,22 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
   }
 
   std::vector<std::pair<Eigen::Vector2d, double>> twists;  // centre, radius
-  std::vector<char> paired(n, 0);
+  std::vector<char> near_pair(n, 0);  // within 2 edges of a paired vertex
   const int tries = std::min<int>(static_cast<int>(order.size()), 100 * count);
   for (int i = 0; i < tries && static_cast<int>(pairs.size()) < count; ++i) {
     const int v = order[i];
-    if (paired[v]) continue;
+    if (near_pair[v]) continue;
     std::vector<int> far;
     for (int w : ring(adjacency, v, 3))
-      if (!on_boundary[w] && !paired[w]) far.push_back(w);
+      if (!on_boundary[w] && !near_pair[w]) far.push_back(w);
     if (far.empty()) continue;
     const int w = far[rng.integer(0, static_cast<int>(far.size()) - 1)];
     double edge_sum = 0;
     int edges = 0;
     for (int u : {v, w})
       for (int x : adjacency[u]) edge_sum += (W.row(u) - W.row(x)).norm(), ++edges;
-    const double radius = rng.uniform(6, 10) * edge_sum / edges;
-    const double angle = (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(150, 220) * M_PI / 180;
+    const double radius = rng.uniform(4, 10) * edge_sum / edges;
+    const double angle = rng.sign() * rng.uniform(150, 220) * M_PI / 180;
     const Eigen::Vector2d centre = 0.5 * (W.row(v) + W.row(w)).transpose();
     bool apart = true;
     for (const auto& [c, r] : twists) apart = apart && (centre - c).norm() >= radius + r;
@@ -442,7 +449,9 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
       W = trial;
       twists.push_back({centre, radius});
       pairs.push_back({v, w});
-      paired[v] = paired[w] = 1;
+      for (int u : {v, w})
+        for (int d = 0; d <= 2; ++d)
+          for (int x : ring(adjacency, u, d)) near_pair[x] = 1;
       break;
     }
   }
@@ -541,7 +550,7 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     for (int v : boundary) centroid += R.row(v).transpose();
     centroid /= static_cast<double>(boundary.size());
     draw_separated(pick_spread(adjacency, boundary, rng.integer(1, 20), rng), 1.0, [&](int v) -> Eigen::Vector2d {
-      const double push = (rng.uniform() < 0.5 ? -1 : 1) * rng.uniform(0.1, 0.4);
+      const double push = rng.sign() * rng.uniform(0.1, 0.4);
       return centroid + (1 + push) * (R.row(v).transpose() - centroid);
     });
   } else if (regime == "similarity") {
@@ -555,7 +564,7 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     });
   } else if (regime == "twist") {
     std::vector<std::pair<int, int>> pairs;
-    witness = twisted_layout(R, mesh.F, adjacency, on_boundary, rng.integer(4, 8), rng, pairs);
+    witness = twisted_layout(R, mesh.F, adjacency, on_boundary, rng.integer(8, 12), rng, pairs);
     std::vector<int> paired;
     for (const auto& [v, w] : pairs) paired.push_back(v), paired.push_back(w);
     chosen = pick_spread(adjacency, all, rng.integer(40, 80), rng, paired);

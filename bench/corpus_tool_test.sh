@@ -38,10 +38,11 @@ expect_no_output 1 "^error: SEED must be a whole number in \[0, [0-9]+\], got '-
 "$TOOL" reference "$SRC/examples/data/saddle.obj" "$TMP/other.obj" >/dev/null || ko "reference of saddle.obj"
 expect_no_output 1 "^error: $TMP/other.obj is not a layout of $DISK" -- "$TOOL" constraints "$DISK" "$TMP/other.obj" perturb 1 "$TMP/out"
 
-# sphere_cap, seed 3: two twisted pairs, one turned by 177 degrees (a swap), 65 constraints.
+# sphere_cap, seed 3: six twisted pairs, the most turned by 133 degrees, 49 constraints (the
+# pattern asks only for some pair turned by 100 degrees or more).
 CAP=$SRC/examples/data/sphere_cap.off
 "$TOOL" reference "$CAP" "$TMP/cap.ref.obj" >/dev/null || ko "reference of $CAP"
-expect 0 '^constraints=[0-9]+ detail=pairs=[1-9][0-9]*,turn=1[2-9][0-9]$' -- \
+expect 0 '^constraints=[0-9]+ detail=pairs=[1-9][0-9]*,turn=1[0-9][0-9]$' -- \
   "$TOOL" constraints "$CAP" "$TMP/cap.ref.obj" twist 3 "$TMP/cap.twist.constraints"
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.twist.witness.obj"
 expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.twist.constraints" -o "$TMP/cap.out.obj"

@@ -67,11 +67,11 @@ HELDOUT_PATCH_SOURCES = ["dino", "triceratops", "bear_bis"]
 HELDOUT_PATCHES_PER_SOURCE = 1
 HELDOUT_REPLICATES = [1]
 HELDOUT_DIR = REPO / "bench" / "corpus-heldout"
-# Feasible by construction (ip-corpus's `twist`: stretched and twisted reference layouts, close
-# constrained pairs turned by up to 220 degrees), on the corpus's disks.
+# Feasible by construction (ip-corpus's `twist`: stretched and twisted reference layouts, with
+# close constrained pairs twisted around each other), on the corpus's disks.
 FEASIBLE_REGIMES = ["twist"]
 FEASIBLE_DIR = REPO / "bench" / "corpus-feasible"
-# Subsets with a directory of their own, whose figures never go into the READMEs.
+# Subsets with a directory of their own, apart from the benchmark's corpus and never part of its figures.
 SEPARATE_DIRS = {"heldout": HELDOUT_DIR, "feasible": FEASIBLE_DIR}
 FILE_NAMES = {"poly2": "poly2x^2+y^2-0.062500"}   # data/meshes/ names that would make poor case ids
 PATCH_MIN_FACES = 2000
