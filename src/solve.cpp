@@ -631,19 +631,21 @@ void validate_solve_options(const Options& options) {
                  options.remesh_stall_rounds);
   require_option(options.max_pull_iterations >= 1, "Options::max_pull_iterations", "must be 1 or more",
                  options.max_pull_iterations);
-  for (const double strength : options.pull_strengths)
-    require_option(strength > 0 && std::isfinite(strength), "Options::pull_strengths", "must be positive and finite",
-                   strength);
+  // A list's entries are named by index: "Options::pull_strengths[1] must be ...".
+  auto entry = [](const char* list, std::size_t i) { return std::string(list) + "[" + std::to_string(i) + "]"; };
+  for (std::size_t i = 0; i < options.pull_strengths.size(); ++i)
+    require_option(options.pull_strengths[i] > 0 && std::isfinite(options.pull_strengths[i]),
+                   entry("Options::pull_strengths", i), "must be positive and finite", options.pull_strengths[i]);
   // The routes' waypoints are all made before the first leg: a bound keeps them few.
   require_option(options.pull_groups <= 1000, "Options::pull_groups", "must be at most 1000", options.pull_groups);
   require_option(options.pull_path_steps <= 1000, "Options::pull_path_steps", "must be at most 1000",
                  options.pull_path_steps);
-  for (const SdMethod method : options.pull_methods)
-    require_option(is_sd_method(method), "Options::pull_methods", "must hold ProjectedNewton, Slim or Hybrid",
-                   static_cast<int>(method));
-  for (const int scaf_iterations : options.restart_inits)
-    require_option(scaf_iterations >= -1, "Options::restart_inits", "must be SCAF iteration counts (-1 = to convergence)",
-                   scaf_iterations);
+  for (std::size_t i = 0; i < options.pull_methods.size(); ++i)
+    require_option(is_sd_method(options.pull_methods[i]), entry("Options::pull_methods", i),
+                   "must be ProjectedNewton, Slim or Hybrid", static_cast<int>(options.pull_methods[i]));
+  for (std::size_t i = 0; i < options.restart_inits.size(); ++i)
+    require_option(options.restart_inits[i] >= -1, entry("Options::restart_inits", i),
+                   "must be a SCAF iteration count (-1 = to convergence)", options.restart_inits[i]);
 }
 
 }  // namespace

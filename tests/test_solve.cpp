@@ -323,10 +323,13 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
     CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, throwing), "stopped at attempt 2");
   }
 
+  // A list option's bad entry is named by its index.
   options.pull_strengths = {1, -2};
-  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options), Catch::Contains("pull_strengths"));
-  restarted.restart_inits = {-2};
-  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, restarted), Catch::Contains("restart_inits"));
+  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options),
+                    "Options::pull_strengths[1] must be positive and finite, got -2");
+  restarted.restart_inits = {5, -2};
+  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, restarted),
+                    "Options::restart_inits[1] must be a SCAF iteration count (-1 = to convergence), got -2");
   Options no_rounds;
   no_rounds.max_remesh_rounds = -1;  // its progress shares would divide by zero
   CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, no_rounds), Catch::Contains("max_remesh_rounds"));
@@ -537,7 +540,8 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   refused([](Options& o) { o.sd.scaffold.rho = -1e-7; }, "Options::sd.scaffold.rho must be > 0 (infinity = no refinement), got -1e-07");
   refused([](Options& o) { o.scaffold.rho = -1; }, "Options::scaffold.rho must be > 0");
   refused([](Options& o) { o.sd.method = static_cast<SdMethod>(7); }, "Options::sd.method must be ProjectedNewton, Slim or Hybrid, got 7");
-  refused([](Options& o) { o.pull_methods = {static_cast<SdMethod>(-1)}; }, "Options::pull_methods must hold");
+  refused([](Options& o) { o.pull_methods = {SdMethod::Hybrid, static_cast<SdMethod>(-1)}; },
+          "Options::pull_methods[1] must be ProjectedNewton, Slim or Hybrid, got -1");
   refused([](Options& o) { o.init.scaf_iterations = -2; }, "Options::init.scaf_iterations must be -1 (to convergence) or more, got -2");
   refused([](Options& o) { o.init.tutte.weights = static_cast<TutteWeights>(5); }, "Options::init.tutte.weights must be Uniform or MeanValue");
   refused([](Options& o) { o.similarity.min_relative_scale = -0.5; }, "Options::similarity.min_relative_scale must be finite and >= 0, got -0.5");
