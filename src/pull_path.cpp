@@ -10,6 +10,8 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
 
 #include <cmath>
 
@@ -95,8 +97,13 @@ std::vector<Eigen::Vector2d> PullPath::at(double t) const {
   Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
   for (int i = 0; i < k; ++i) centroid += (1 - t) * from_[i] + t * to_[i];
   centroid /= k;
-  // min Σ_f w_f |J_f(x) - A_f(t)|² + μ |mean(x) - centroid|²: k×k, k is small.
-  Eigen::MatrixXd L = Eigen::MatrixXd::Zero(k, k), rhs = Eigen::MatrixXd::Zero(k, 2);
+  // min Σ_f w_f |J_f(x) - A_f(t)|², a sparse Laplacian system. The energy does not see
+  // translations, so point 0 is pinned (the rest of the system is positive definite: the Delaunay
+  // triangulation joins every point) and the result moved onto the centroid's straight line. A
+  // dense solve (the translation fixed by a term on the mean, which fills the matrix) took 4.9 s
+  // and 128 MB per waypoint at 4000 constrained vertices.
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(k, 2);
   for (std::size_t f = 0; f < triangles_.size(); ++f) {
     const Eigen::Matrix2d A = Eigen::Rotation2Dd(t * theta_[f]).toRotationMatrix() *
                               ((1 - t) * Eigen::Matrix2d::Identity() + t * stretch_[f]);
@@ -104,14 +111,20 @@ std::vector<Eigen::Vector2d> PullPath::at(double t) const {
     const Eigen::Matrix<double, 3, 2> b = weight_[f] * gradients_[f] * A.transpose();
     for (int i = 0; i < 3; ++i) {
       rhs.row(triangles_[f][i]) += b.row(i);
-      for (int j = 0; j < 3; ++j) L(triangles_[f][i], triangles_[f][j]) += local(i, j);
+      for (int j = 0; j < 3; ++j)
+        if (triangles_[f][i] > 0 && triangles_[f][j] > 0)
+          entries.emplace_back(triangles_[f][i] - 1, triangles_[f][j] - 1, local(i, j));
     }
   }
-  const double mu = L.diagonal().mean();
-  L.array() += mu / k;
-  rhs.rowwise() += mu * centroid.transpose();
-  const Eigen::MatrixXd X = L.ldlt().solve(rhs);
-  for (int i = 0; i < k; ++i) x[i] = X.row(i).transpose();
+  Eigen::SparseMatrix<double> L(k - 1, k - 1);
+  L.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> factor(L);
+  const Eigen::MatrixXd X = factor.solve(rhs.bottomRows(k - 1));
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  x[0] = Eigen::Vector2d::Zero();
+  for (int i = 1; i < k; ++i) x[i] = X.row(i - 1).transpose(), mean += x[i];
+  mean /= k;
+  for (Eigen::Vector2d& p : x) p += centroid - mean;
   return x;
 }
 

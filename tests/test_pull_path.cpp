@@ -4,6 +4,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <Eigen/Geometry>
+
+#include <algorithm>
 #include <cmath>
 
 using namespace injective_param;
@@ -17,6 +20,36 @@ TEST_CASE("PullPath starts at the start and ends at the targets", "[pull_path]")
     CHECK((path.at(1)[i] - to[i]).norm() < 1e-9);
   }
   CHECK_THROWS_AS(PullPath(from, {{0, 0}}), InputError);
+}
+
+TEST_CASE("PullPath: many points turned and scaled as one follow the rigid motion, centroid on its line", "[pull_path]") {
+  // 3000 points of a jittered grid, the targets a rotation by 1 radian and a scaling by 1.3 of
+  // them: every triangle's map is that similarity, so at time t the points are the start turned
+  // by t radians and scaled by 1 + 0.3 t, up to a translation that puts their centroid on the
+  // straight line between the two centroids. (Many points: the system is solved sparse.)
+  std::vector<Eigen::Vector2d> from, to;
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 50; ++j) from.emplace_back(i + 0.3 * std::sin(7.0 * i + 3.0 * j), j + 0.3 * std::cos(5.0 * i * j));
+  const Eigen::Matrix2d turn = Eigen::Rotation2Dd(1.0).toRotationMatrix();
+  for (const Eigen::Vector2d& p : from) to.push_back(1.3 * turn * p + Eigen::Vector2d(4, -2));
+  const PullPath path(from, to);
+  auto centroid = [](const std::vector<Eigen::Vector2d>& points) {
+    Eigen::Vector2d c = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector2d& p : points) c += p;
+    return Eigen::Vector2d(c / static_cast<double>(points.size()));
+  };
+  const Eigen::Vector2d c0 = centroid(from), c1 = centroid(to);
+  for (const double t : {0.0, 0.25, 0.5, 1.0}) {
+    INFO("t = " << t);
+    const std::vector<Eigen::Vector2d> x = path.at(t);
+    REQUIRE(x.size() == from.size());
+    const Eigen::Vector2d c = (1 - t) * c0 + t * c1;
+    CHECK((centroid(x) - c).norm() < 1e-9);
+    const Eigen::Matrix2d motion = (1 + 0.3 * t) * Eigen::Rotation2Dd(t).toRotationMatrix();
+    double worst = 0;
+    for (std::size_t i = 0; i < from.size(); ++i) worst = std::max(worst, (x[i] - c - motion * (from[i] - c0)).norm());
+    CHECK(worst < 1e-8);
+  }
 }
 
 TEST_CASE("PullPath turns a half-turned triangle around its centre, keeping its size", "[pull_path]") {
