@@ -317,6 +317,15 @@ int cmd_reference(const std::string& in, const std::string& out) {
   return 0;
 }
 
+// Marks v and every vertex within 2 edges of it.
+void mark_within_two(const std::vector<std::vector<int>>& adjacency, int v, std::vector<char>& marks) {
+  marks[v] = 1;
+  for (int w : adjacency[v]) {
+    marks[w] = 1;
+    for (int x : adjacency[w]) marks[x] = 1;
+  }
+}
+
 // Chooses up to `count` vertices among `candidates` (in random order), no two within graph
 // distance 2 of each other, so no face or edge joins two constrained vertices.
 // `chosen`: vertices already constrained (kept and counted; the caller keeps them apart).
@@ -324,19 +333,12 @@ std::vector<int> pick_spread(const std::vector<std::vector<int>>& adjacency, std
                              Rng& rng, std::vector<int> chosen = {}) {
   rng.shuffle(candidates);
   std::vector<char> blocked(adjacency.size(), 0);
-  auto block = [&](int v) {
-    blocked[v] = 1;
-    for (int w : adjacency[v]) {
-      blocked[w] = 1;
-      for (int x : adjacency[w]) blocked[x] = 1;
-    }
-  };
-  for (int v : chosen) block(v);
+  for (int v : chosen) mark_within_two(adjacency, v, blocked);
   for (int v : candidates) {
     if (static_cast<int>(chosen.size()) >= count) break;
     if (blocked[v]) continue;
     chosen.push_back(v);
-    block(v);
+    mark_within_two(adjacency, v, blocked);
   }
   std::sort(chosen.begin(), chosen.end());
   return chosen;
@@ -449,9 +451,7 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
       W = trial;
       twists.push_back({centre, radius});
       pairs.push_back({v, w});
-      for (int u : {v, w})
-        for (int d = 0; d <= 2; ++d)
-          for (int x : ring(adjacency, u, d)) near_pair[x] = 1;
+      for (int u : {v, w}) mark_within_two(adjacency, u, near_pair);
       break;
     }
   }
