@@ -434,7 +434,7 @@ TEST_CASE("reusing the factor as a CG preconditioner reaches the exact-Newton en
   CHECK(exact_profile.factorizations >= exact.iterations);
   CHECK(exact_profile.factorizations <= exact.iterations + 1);
   CHECK(reused_profile.factorizations < reused.iterations / 2);
-  CHECK(reused.energy_after - 4.0 < 1.0005 * (exact.energy_after - 4.0));  // measured: 1.00004
+  CHECK(reused.energy_after - 4.0 < 1.0005 * (exact.energy_after - 4.0));  // measured: 0.991
 }
 
 namespace {

@@ -601,11 +601,18 @@ struct DirectionSolver {
   bool last_from_cg = false;      // the last direction is inexact
 
   // Inexact Newton: CG on H d = -g preconditioned by the factor of an earlier iteration, to
-  // a relative residual of 0.1 (Dembo, Eisenstat, Steihaug's forcing term). Between SCAF
-  // iterations H changes little, and a CG step (one solve with the factor) costs far less than a
-  // factorization. Every CG iterate from d = 0 is a descent direction for a positive definite H;
-  // one that runs out of budget is dropped all the same, since a factor that slow to precondition
-  // is worth replacing now.
+  // a relative residual of forcing_term (Dembo, Eisenstat, Steihaug: any forcing term below 1
+  // converges). Between SCAF iterations H changes little, and a CG step (one solve with the
+  // factor) costs less than a factorization. Every CG iterate from d = 0 is a descent direction
+  // for a positive definite H; one that runs out of budget is dropped all the same, since a
+  // factor that slow to precondition is worth replacing now.
+  // Why so loose a forcing term: a solve with a large supernodal factor is memory-bound, a tenth
+  // of a factorization (scaling L4, 72k vertices: 23 ms against 0.24 s), so the ten CG steps
+  // that 0.1 took cost as much as factoring anew; and the exact step buys little, since along it
+  // the SD energy falls about twice as far as its quadratic model says. Against 0.1 (feasible
+  // set, 2026-12-22): step 7 -28% time (1697 -> 2011 iterations), energies from -0.3% to +0.35%,
+  // median -0.01%; at L4 -31%; 0.9 gained 3% more but moved energies up to -0.5%.
+  static constexpr double forcing_term = 0.7;
   bool preconditioned_cg(const Eigen::SparseMatrix<double>& H, const Eigen::VectorXd& gradient,
                          Eigen::VectorXd& direction) {
     const auto A = H.selfadjointView<Eigen::Lower>();
@@ -614,7 +621,7 @@ struct DirectionSolver {
     Eigen::VectorXd z = cholesky.solve(residual);
     Eigen::VectorXd search = z;
     double rz = residual.dot(z);
-    const double goal = 0.1 * gradient.norm();
+    const double goal = forcing_term * gradient.norm();
     for (int k = 0; k < pcg_iterations; ++k) {
       const Eigen::VectorXd Aq = A * search;
       const double curvature = search.dot(Aq);
