@@ -611,7 +611,9 @@ struct DirectionSolver {
   // that 0.1 took cost as much as factoring anew; and the exact step buys little, since along it
   // the SD energy falls about twice as far as its quadratic model says. Against 0.1 (feasible
   // set, 2026-12-22): step 7 -28% time (1697 -> 2011 iterations), energies from -0.3% to +0.35%,
-  // median -0.01%; at L4 -31%; 0.9 gained 3% more but moved energies up to -0.5%.
+  // median -0.01%; at L4 -31%; 0.9 gained 3% more but moved energies up to -0.5%. With the
+  // refactoring after a shortened inexact step (scaf_loop): step 7 -31% time on the feasible set,
+  // energies within ±0.1%.
   static constexpr double forcing_term = 0.7;
   bool preconditioned_cg(const Eigen::SparseMatrix<double>& H, const Eigen::VectorXd& gradient,
                          Eigen::VectorXd& direction) {
@@ -840,6 +842,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
 
     // Flip-free backtracking line search (Armijo) from min(1, 0.8 t_max).
     bool accepted = false;
+    double accepted_t = 0;
     sd_detail::Energy next;
     Eigen::MatrixX2d W_next;
     if (descent && std::isfinite(current.total)) {
@@ -853,6 +856,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
         next = sd_detail::energy(problem, W_next);
         if (next.total <= current.total + 1e-4 * t * slope && (pull || next.mesh <= mesh_energy)) {
           accepted = true;
+          accepted_t = t;
           break;
         }
       }
@@ -873,6 +877,10 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
       continue;
     }
     if (!accepted) break;  // converged to rounding, or no descent direction
+    // An inexact step the line search had to shorten says the old factor no longer models H: with
+    // the loose forcing term, CG on it would still "converge" and keep leading astray (at the
+    // 100-iteration cap, mushroom.fold.2 ended at 3.2 times 0.1's energy; with this rule, 1.002).
+    if (solver.last_from_cg && accepted_t < 1.0) solver.refactor_next = true;
 
     UV = W_next.topRows(n);
     mesh_energy = next.mesh;
