@@ -597,7 +597,8 @@ struct DirectionSolver {
   Eigen::Index factored_rows = -1;
   int factorizations = 0;
   bool refactor_next = false;     // factor at the next solve: CG needed over half its budget, the
-                                  // method changed, or a stop rule wants an exact step
+                                  // method changed, a stop rule wants an exact step, or the line
+                                  // search shortened an inexact one (scaf_loop)
   bool last_from_cg = false;      // the last direction is inexact
 
   // Inexact Newton: CG on H d = -g preconditioned by the factor of an earlier iteration, to
