@@ -311,7 +311,12 @@ struct SdProfile {
 
 struct SdOptions {
   SdMethod method = SdMethod::Hybrid;           // fastest in wall time on the examples ([.sd_bench])
-  int max_iterations = 100;                     // SCAF iterations (each rebuilds the scaffold)
+  int max_iterations = 1000;                    // SCAF iterations (each rebuilds the scaffold). 100
+                                                // stopped 19 of the 328 certified benchmark cases
+                                                // short of the tolerance, some far from it
+                                                // (mushroom.fold.2 at 9.9 times the energy it then
+                                                // reaches); with 1000 all 19 stop on the tolerance,
+                                                // within 584 iterations, for 11 s more in all
   double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old falls below this
                                                 // (ours: the SCAF paper runs a fixed count). Against
                                                 // 1e-5, on the 320 cases the benchmark certified:
@@ -791,6 +796,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   solver.pcg_iterations = options.pcg_iterations;
   SdMethod method = options.method == SdMethod::Hybrid ? SdMethod::Slim : options.method;
   Clock::time_point previous_start;
+  double reported = 0;  // the progress reported so far, never lowered
   for (int iteration = 0; iteration < options.max_iterations; ++iteration) {
     auto t0 = Clock::now();
     // No iteration starts that, taking as long as the last one, would end past the deadline
@@ -887,8 +893,14 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     mesh_energy = next.mesh;
     stats.history.push_back(mesh_energy);
     ++stats.iterations;
-    control.report(stage, static_cast<double>(iteration + 1) / options.max_iterations);
     const double decrease = (current.total - next.total) / current.total;
+    // A descent usually stops on the tolerance long before max_iterations: how far the relative
+    // decrease has fallen toward the tolerance, on a log scale, tells better how far along it is.
+    double fraction = static_cast<double>(iteration + 1) / options.max_iterations;
+    if (!pull && decrease > 0 && options.relative_tolerance > 0 && options.relative_tolerance < 1)
+      fraction = std::max(fraction, std::min(1.0, std::log(decrease) / std::log(options.relative_tolerance)));
+    reported = std::max(reported, fraction);
+    control.report(stage, reported);
     const bool still_slim = options.method == SdMethod::Hybrid && method == SdMethod::Slim;
     if (still_slim && decrease < options.hybrid_switch) {
       method = SdMethod::ProjectedNewton;

@@ -81,7 +81,7 @@ const char* kSolveHelp =
     "                         lowers the energy by less than T, relative (default 1e-4); a\n"
     "                         smaller T often finds a lower energy after a plateau, slower;\n"
     "                         0 stops only when no step lowers the energy, or after N\n"
-    "  --sd-iterations N      at most N iterations of that descent (default 100; 0 = none)\n"
+    "  --sd-iterations N      at most N iterations of that descent (default 1000; 0 = none)\n"
     "  --threads N            attempts at the targets run N at a time (default 0: one per\n"
     "                         core, at most 4); the layout is the same for every N\n"
     "  --quiet                no progress and no summary\n";
