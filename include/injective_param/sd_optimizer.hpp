@@ -319,7 +319,8 @@ struct SdOptions {
                                                 // within 584 iterations, for 11 s more in all
   double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old falls below this
                                                 // (ours: the SCAF paper runs a fixed count). Against
-                                                // 1e-5, on the 320 cases the benchmark certified:
+                                                // 1e-5, on the 320 cases the benchmark certified
+                                                // (CG forcing 0.1, at most 100 iterations then):
                                                 // step 7 -31% time, energy median +0.07%, but 9
                                                 // above +1% (max +7%); stopping only after 3-5 small
                                                 // steps in a row recovered 3 of those 9
