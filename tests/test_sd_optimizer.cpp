@@ -614,6 +614,31 @@ TEST_CASE("a run's first iteration goes by the last iteration of the run before"
   CHECK(verify(mesh.V, mesh.F, UV, {}).injective);
 }
 
+TEST_CASE("progress never goes back and reaches 1 when the tolerance stops the descent", "[sd_optimizer]") {
+  const MeshData mesh = read_mesh(data_path("bumpy_square.obj"));
+  Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);
+  std::vector<double> fractions;
+  StageControl control;
+  control.progress = [&](const std::string& stage, double fraction) {
+    CHECK(stage == "sd_optimizer");
+    fractions.push_back(fraction);
+  };
+  SdOptions options;  // the default cap (1000) is far above what this run needs
+  const StageStats stats = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {}, options, control);
+  REQUIRE(stats.iterations > 1);
+  REQUIRE(stats.iterations < options.max_iterations);
+  REQUIRE(fractions.size() == static_cast<std::size_t>(stats.iterations));
+  for (std::size_t k = 0; k < fractions.size(); ++k) {
+    INFO("report " << k);
+    CHECK(fractions[k] >= 0);
+    CHECK(fractions[k] <= 1);
+    if (k > 0) CHECK(fractions[k] >= fractions[k - 1]);
+  }
+  CHECK(fractions.back() == 1.0);  // the step that stopped it lowered the energy by less than the tolerance
+  // Iterations alone would have said at most a few percent.
+  CHECK(fractions.front() > static_cast<double>(1) / options.max_iterations);
+}
+
 // ---- benchmark (hidden: run with "[.sd_bench]") -------------------------------------------------------
 // For each mesh and method: the default run (iterations, time, per-phase breakdown), then a run
 // without the tolerance stop, timed per iteration, to compare the time each method needs to get
