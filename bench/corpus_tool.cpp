@@ -19,8 +19,9 @@
 //                                                certified and written beside OUT as
 //                                                NAME.witness.obj: the case is feasible.
 // Every command prints one line `key=value ...` describing what it made, for the manifest.
-// Randomness is a seeded mt19937_64 mapped to doubles by hand, so a seed means the same case on
-// every platform.
+// Randomness is a seeded mt19937_64 mapped to doubles by hand, salted by fixed numbers
+// (regime_salt), so a seed draws the same numbers with any standard library; the cases made
+// from them are as portable as the floating-point math (cos, sin) is.
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/mesh.hpp>
@@ -468,8 +469,22 @@ double largest_turn(const Eigen::MatrixX2d& A, const Eigen::MatrixX2d& B, const 
   return largest;
 }
 
+// Each regime's part of a case's seed: std::hash<std::string>{}(regime) % 1000003 as GCC 12's
+// libstdc++ computed it when the corpus was made, written out because std::hash is the standard
+// library's own choice, and a seed must mean the same case with any of them.
+unsigned long long regime_salt(const std::string& regime) {
+  static const std::map<std::string, unsigned long long> salt = {
+      {"perturb", 224430}, {"fold", 316696},  {"boundary", 343232},
+      {"similarity", 529086}, {"dense", 513940}, {"twist", 938300}};
+  const auto found = salt.find(regime);
+  if (found == salt.end())
+    throw std::runtime_error("unknown regime '" + regime + "' (perturb, fold, boundary, similarity, dense, twist)");
+  return found->second;
+}
+
 int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, const std::string& regime,
                     unsigned long long seed, const std::string& out) {
+  const unsigned long long salt = regime_salt(regime);  // an unknown regime fails before any reading
   const ip::MeshData mesh = read(mesh_path);
   const ip::MeshData ref = read(ref_path, true);
   const int n = static_cast<int>(mesh.V.rows());
@@ -488,7 +503,7 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
   }
   const Eigen::Vector2d lo = R.colwise().minCoeff(), hi = R.colwise().maxCoeff();
   const double diagonal = (hi - lo).norm();
-  Rng rng(seed * 0x9E3779B97F4A7C15ull + std::hash<std::string>{}(regime) % 1000003);
+  Rng rng(seed * 0x9E3779B97F4A7C15ull + salt);
   auto random_direction = [&] {
     double angle = rng.uniform(0, 2 * M_PI);
     return Eigen::Vector2d(std::cos(angle), std::sin(angle));
@@ -573,7 +588,7 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     std::snprintf(text, sizeof text, "pairs=%d,turn=%.0f", static_cast<int>(pairs.size()), largest_turn(R, witness, pairs));
     detail = text;
   } else {
-    throw std::runtime_error("unknown regime '" + regime + "' (perturb, fold, boundary, similarity, dense, twist)");
+    throw std::logic_error("regime_salt knows regime '" + regime + "', which has no targets here");
   }
   if (chosen.empty()) throw std::runtime_error("no vertex could be constrained");
   for (size_t i = 0; i < targets.size(); ++i)
