@@ -21,7 +21,7 @@
 // Every command prints one line `key=value ...` describing what it made, for the manifest.
 // Randomness is a seeded mt19937_64 mapped to doubles by hand, salted by fixed numbers
 // (regime_salt), so a seed draws the same numbers with any standard library; the cases made
-// from them are as portable as the floating-point math (cos, sin) is.
+// from them are as portable as the floating-point math (cos, sin, exp, log) is.
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/mesh.hpp>

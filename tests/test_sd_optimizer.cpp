@@ -633,10 +633,11 @@ TEST_CASE("progress never goes back and reaches 1 when the tolerance stops the d
     CHECK(fractions[k] >= 0);
     CHECK(fractions[k] <= 1);
     if (k > 0) CHECK(fractions[k] >= fractions[k - 1]);
+    if (k + 1 < fractions.size()) CHECK(fractions[k] < 1);  // done only when it is
   }
   CHECK(fractions.back() == 1.0);  // the step that stopped it lowered the energy by less than the tolerance
-  // Iterations alone would have said at most a few percent.
-  CHECK(fractions.front() > static_cast<double>(1) / options.max_iterations);
+  // Before it, iterations alone would have said at most a few percent.
+  CHECK(fractions[fractions.size() - 2] > 0.5);
 }
 
 // ---- benchmark (hidden: run with "[.sd_bench]") -------------------------------------------------------

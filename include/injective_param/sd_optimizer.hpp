@@ -895,22 +895,25 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     stats.history.push_back(mesh_energy);
     ++stats.iterations;
     const double decrease = (current.total - next.total) / current.total;
-    // A descent usually stops on the tolerance long before max_iterations: how far the relative
-    // decrease has fallen toward the tolerance, on a log scale, tells better how far along it is.
-    double fraction = static_cast<double>(iteration + 1) / options.max_iterations;
-    if (!pull && decrease > 0 && options.relative_tolerance > 0 && options.relative_tolerance < 1)
-      fraction = std::max(fraction, std::min(1.0, std::log(decrease) / std::log(options.relative_tolerance)));
-    reported = std::max(reported, fraction);
-    control.report(stage, reported);
     const bool still_slim = options.method == SdMethod::Hybrid && method == SdMethod::Slim;
+    const bool small = decrease < options.relative_tolerance && !still_slim && !pull;  // Hybrid: Newton gets its turn
+    const bool converged = small && !solver.last_from_cg;
+    // A descent usually stops on the tolerance long before max_iterations: how far a full Newton
+    // step's relative decrease has fallen toward the tolerance, on a log scale, tells better how
+    // far along it is (SLIM's steps answer to hybrid_switch, and a shortened step's decrease says
+    // little). Short of 1 until the step that stops it.
+    double fraction = static_cast<double>(iteration + 1) / options.max_iterations;
+    if (!pull && !still_slim && accepted_t == 1.0 && decrease > 0 && options.relative_tolerance > 0 &&
+        options.relative_tolerance < 1)
+      fraction = std::max(fraction, std::min(0.99, std::log(decrease) / std::log(options.relative_tolerance)));
+    reported = std::max(reported, converged ? 1.0 : fraction);
+    control.report(stage, reported);
     if (still_slim && decrease < options.hybrid_switch) {
       method = SdMethod::ProjectedNewton;
       solver.refactor_next = true;  // a factor of SLIM's proxy preconditions the Hessian poorly
     }
-    if (decrease < options.relative_tolerance && !still_slim && !pull) {  // Hybrid: Newton gets its turn
-      if (!solver.last_from_cg) break;
-      solver.refactor_next = true;
-    }
+    if (converged) break;
+    if (small) solver.refactor_next = true;  // an inexact step: an exact one decides
   }
   return finish();
 }
