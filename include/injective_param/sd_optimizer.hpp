@@ -849,8 +849,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     auto t3 = Clock::now();
 
     // Flip-free backtracking line search (Armijo) from min(1, 0.8 t_max).
-    bool accepted = false;
-    double accepted_t = 0;
+    double accepted_t = 0;  // the step the line search took; 0 = none
     sd_detail::Energy next;
     Eigen::MatrixX2d W_next;
     if (descent && std::isfinite(current.total)) {
@@ -863,13 +862,13 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
         W_next = sd_detail::step(problem, W, direction, t);
         next = sd_detail::energy(problem, W_next);
         if (next.total <= current.total + 1e-4 * t * slope && (pull || next.mesh <= mesh_energy)) {
-          accepted = true;
           accepted_t = t;
           break;
         }
       }
     }
     auto t4 = Clock::now();
+    const bool accepted = accepted_t > 0;
     if (options.profile) {
       options.profile->scaffold += sd_detail::seconds_between(t0, t1);
       options.profile->assembly += sd_detail::seconds_between(t1, t2);
