@@ -895,14 +895,15 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     ++stats.iterations;
     const double decrease = (current.total - next.total) / current.total;
     const bool still_slim = options.method == SdMethod::Hybrid && method == SdMethod::Slim;
-    const bool small = decrease < options.relative_tolerance && !still_slim && !pull;  // Hybrid: Newton gets its turn
+    const bool tolerance_applies = !still_slim && !pull;  // Hybrid: Newton gets its turn
+    const bool small = tolerance_applies && decrease < options.relative_tolerance;
     const bool converged = small && !solver.last_from_cg;
     // A descent usually stops on the tolerance long before max_iterations: how far a full Newton
     // step's relative decrease has fallen toward the tolerance, on a log scale, tells better how
     // far along it is (SLIM's steps answer to hybrid_switch, and a shortened step's decrease says
     // little). Short of 1 until the step that stops it.
     double fraction = static_cast<double>(iteration + 1) / options.max_iterations;
-    if (!pull && !still_slim && accepted_t == 1.0 && decrease > 0 && options.relative_tolerance > 0 &&
+    if (tolerance_applies && accepted_t == 1.0 && decrease > 0 && options.relative_tolerance > 0 &&
         options.relative_tolerance < 1)
       fraction = std::max(fraction, std::min(0.99, std::log(decrease) / std::log(options.relative_tolerance)));
     reported = std::max(reported, converged ? 1.0 : fraction);
