@@ -457,6 +457,17 @@ def median(values):
     return statistics.median(values) if values else None
 
 
+def quantile(values, q):
+    """The q-quantile of the values that are not None (linear between closest ranks), or None."""
+    values = sorted(v for v in values if v is not None)
+    if not values:
+        return None
+    position = q * (len(values) - 1)
+    low = math.floor(position)
+    high = min(low + 1, len(values) - 1)
+    return values[low] + (position - low) * (values[high] - values[low])
+
+
 def rate_block(rows):
     n, ok = len(rows), sum(1 for r in rows if r["success"])
     return {"cases": n, "certified": ok, "failed": n - ok, "success_rate": (ok / n) if n else None}
@@ -573,7 +584,33 @@ def turned_pair(r, corpus_dir):
     return {"turned_pair": f"{a} and {b}, {edges} edges apart, turned {turn:.0f}°", "turn_degrees": round(turn, 1)}
 
 
-def summarize(rows, info):
+def same_work(r, old):
+    """Whether two runs of a case did the same work: certified both times with the same energy and
+    the same iterations at every stage (so that their times differ only by the machine)."""
+    return (int(r["success"]) == 1 and int(old["success"]) == 1 and num(r.get("energy")) == num(old.get("energy"))
+            and all(num(r.get(f"it_{s}")) == num(old.get(f"it_{s}")) for s in STAGES))
+
+
+def against_previous(rows, previous):
+    """The run compared with the previous published one (`previous`: its rows and provenance), on the
+    cases both ran: which changed verdict, and the time ratio of those that did the same work."""
+    old_rows, old_info = previous
+    old = {r["case_id"]: r for r in old_rows}
+    both = [r for r in rows if r["case_id"] in old]
+    same = [r for r in both if same_work(r, old[r["case_id"]])]
+    ratios = [case_time(r) / case_time(old[r["case_id"]]) for r in same
+              if case_time(r) and case_time(old[r["case_id"]])]
+    return {"git_commit": old_info.get("git_commit"), "date": old_info.get("date"),
+            "cases_in_both": len(both), "same_work": len(same),
+            "time_ratio": {"median": median(ratios), "p10": quantile(ratios, 0.1), "p90": quantile(ratios, 0.9)},
+            "newly_certified": [r["case_id"] for r in both if int(r["success"]) and not int(old[r["case_id"]]["success"])],
+            "no_longer_certified": [r["case_id"] for r in both
+                                    if not int(r["success"]) and int(old[r["case_id"]]["success"])],
+            "method": "same work: certified both times, same energy, same iterations at every stage; "
+                      "time ratio: this run's solve time over the previous run's, over those cases"}
+
+
+def summarize(rows, info, previous=None):
     for r in rows:
         r["success"] = int(r["success"])
     corpus = [r for r in rows if r["set"] == "corpus"]
@@ -657,6 +694,7 @@ def summarize(rows, info):
                                "certified_of": len([r for r in corpus if r["success"]])}
     summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
                                 for r in rows if int(r["disagreement"] or 0)]
+    summary["against_previous"] = against_previous(rows, previous) if previous else None
     return summary
 
 
@@ -745,9 +783,31 @@ def timed_runs_cell(level):
     return f"median of {runs}, {bits}"
 
 
+def comparison_line(s):
+    """The run against the previous published one, in a sentence (empty when there is none)."""
+    a = s.get("against_previous")
+    if not a or not a["cases_in_both"]:
+        return []
+    t = a["time_ratio"]
+    text = (f"Against the previous published run (commit `{(a['git_commit'] or '?')[:7]}`, {a['date']}): of the "
+            f"{a['cases_in_both']} cases both ran, {a['same_work']} did the same work (certified both times with "
+            "the same energy and the same iterations at every stage)")
+    if t["median"] is not None:
+        text += (f"; their solve time this run / then: median {t['median']:.2f}, "
+                 f"10th–90th percentile {t['p10']:.2f}–{t['p90']:.2f}")
+    changed = []
+    if a["newly_certified"]:
+        changed.append("certified now, not then: " + ", ".join(a["newly_certified"]))
+    if a["no_longer_certified"]:
+        changed.append("certified then, not now: " + ", ".join(a["no_longer_certified"]))
+    return [text + ("; " + "; ".join(changed) if changed else "; no case changed verdict") + "."]
+
+
 def summary_markdown(s, plot_prefix="", failures_limit=None):
     lines = [f"Subset `{s['subset']}`: {s['overall']['cases']} cases. " + provenance(s), ""]
     lines += headline(s) + [""]
+    if comparison_line(s):
+        lines += comparison_line(s) + [""]
     if s.get("witness", {}).get("cases"):
         w = s["witness"]
         lines += [f"Against each case's witness (a layout known to meet its targets): the certified result's SD "
@@ -897,7 +957,8 @@ def update_readmes(summary, run_dir):
     replace_between_markers(REPO / "bench" / "README.md", bench_text)
     stage_table = [""] + scaling_stage_table(summary) if summary["scaling"]["levels"] else []
     main_text = "\n".join([note, "", f"Subset `{summary['subset']}`, {summary['overall']['cases']} cases. "
-                           + provenance(summary), ""] + headline(summary) + stage_table + [
+                           + provenance(summary), ""] + headline(summary)
+        + ([""] + comparison_line(summary) if comparison_line(summary) else []) + stage_table + [
         "", "Per-regime, per-size and scaling tables, the plots and every failure with its reason: "
         "[bench/README.md](bench/README.md#latest-results), "
         "[bench/latest/summary.md](bench/latest/summary.md).", "",
@@ -906,8 +967,26 @@ def update_readmes(summary, run_dir):
     log(f"updated bench/README.md, README.md and {PUBLISH_DIR.relative_to(REPO)}/")
 
 
+def previous_run(run_dir, info):
+    """The published run before this one (bench/latest/), as (rows, provenance), or None. Kept in the
+    run directory (previous.csv, previous.json) the first time, so that summarizing the run again,
+    after it was published itself, still compares it with the run it followed."""
+    kept_csv, kept_info = run_dir / "previous.csv", run_dir / "previous.json"
+    if not kept_csv.exists():
+        published = load_json(PUBLISH_DIR / "summary.json")
+        if not published or not (PUBLISH_DIR / "latest.csv").exists():
+            return None
+        if (published.get("date"), published.get("git_commit")) == (info.get("date"), info.get("git_commit")):
+            return None  # this run is the published one, and its predecessor was not kept
+        shutil.copyfile(PUBLISH_DIR / "latest.csv", kept_csv)
+        kept_info.write_text(json.dumps({k: published.get(k) for k in ("subset", "command", "date", "git_commit")},
+                                        indent=2) + "\n")
+    with open(kept_csv) as f:
+        return list(csv.DictReader(f)), load_json(kept_info) or {}
+
+
 def finish(rows, info, run_dir, out_dir, update_readme):
-    summary = summarize(rows, info)
+    summary = summarize(rows, info, previous_run(run_dir, info))
     write_csv(run_dir / "results.csv", rows)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     write_plots(rows, summary, run_dir)
@@ -980,6 +1059,10 @@ def summarize_again(run_dir, out_dir, update_readme):
         return 1
     with open(run_dir / "results.csv") as f:
         rows = list(csv.DictReader(f))
+    # How long the run took is known only to the run itself: keep its figure.
+    earlier = load_json(run_dir / "summary.json") or {}
+    if "runner_seconds" in earlier:
+        info["runner_seconds"] = earlier["runner_seconds"]
     out_dir.mkdir(parents=True, exist_ok=True)
     summary = finish(rows, info, run_dir, out_dir, update_readme)
     for line in headline(summary):
