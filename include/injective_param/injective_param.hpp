@@ -78,7 +78,9 @@ struct Options {
                                   // relative to E_mesh, tried in turn from the fitted P0 while
                                   // flips remain: a harder pull gets closer before the distortion
                                   // stalls it. Of 56 benchmark failures of {1} with 200 iterations,
-                                  // {1, 10, 100} rescued 7, with 1000 iterations 9
+                                  // {1, 10, 100} rescued 7, with 1000 iterations 9. Raising a
+                                  // stalled pull's strength ×10 (up to 10⁴) instead of stopping it
+                                  // rescued none of 10 failures of the published run (feb9c62: 5 fold, 5 dense)
   int pull_groups = 3;  // then the same pulls farthest first: the constrained vertices join in
                         // this many groups (at most one per vertex), farthest from their targets
                         // first, the others free until their turn; <= 1 = none, <= 1000. Of the 30

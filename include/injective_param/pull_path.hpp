@@ -21,6 +21,12 @@
 // trades places among far-away points (rather than among neighbours, which turn it) meets almost
 // head-on (0.0002 of their distance, against 0.49 inside a 3×3 grid). In the benchmark the
 // mirrored cases all certify before this route; all 8 fold failures are cyclic trades.
+// Interpolating the length and the shortest turn of each Delaunay edge instead (least squares
+// weighted by 1/length², so that a close pair turns around its midpoint whatever its neighbours
+// do) certified none of 9 fold and 8 dense benchmark failures as the only route (feb9c62). The
+// fold ones shift every constrained vertex onto another's position, 13–56% of the diagonal away
+// (patch-01.fold.1): along that path, in 20 legs, each waypoint up to t = 0.8 was reached while
+// the mesh energy rose from 5 to 206, and the pull stalled before t = 0.85.
 #pragma once
 
 #include <Eigen/Core>
