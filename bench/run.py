@@ -584,10 +584,14 @@ def turned_pair(r, corpus_dir):
     return {"turned_pair": f"{a} and {b}, {edges} edges apart, turned {turn:.0f}°", "turn_degrees": round(turn, 1)}
 
 
+def certified(r):
+    return num(r.get("success")) == 1
+
+
 def same_work(r, old):
     """Whether two runs of a case did the same work: certified both times with the same energy and
     the same iterations at every stage (so that their times differ only by the machine)."""
-    return (int(r["success"]) == 1 and int(old["success"]) == 1 and num(r.get("energy")) == num(old.get("energy"))
+    return (certified(r) and certified(old) and num(r.get("energy")) == num(old.get("energy"))
             and all(num(r.get(f"it_{s}")) == num(old.get(f"it_{s}")) for s in STAGES))
 
 
@@ -603,9 +607,8 @@ def against_previous(rows, previous):
     return {"git_commit": old_info.get("git_commit"), "date": old_info.get("date"),
             "cases_in_both": len(both), "same_work": len(same),
             "time_ratio": {"median": median(ratios), "p10": quantile(ratios, 0.1), "p90": quantile(ratios, 0.9)},
-            "newly_certified": [r["case_id"] for r in both if int(r["success"]) and not int(old[r["case_id"]]["success"])],
-            "no_longer_certified": [r["case_id"] for r in both
-                                    if not int(r["success"]) and int(old[r["case_id"]]["success"])],
+            "newly_certified": [r["case_id"] for r in both if certified(r) and not certified(old[r["case_id"]])],
+            "no_longer_certified": [r["case_id"] for r in both if not certified(r) and certified(old[r["case_id"]])],
             "method": "same work: certified both times, same energy, same iterations at every stage; "
                       "time ratio: this run's solve time over the previous run's, over those cases"}
 
