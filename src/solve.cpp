@@ -375,7 +375,12 @@ struct Pipeline {
     // regions where neighbouring displacements cross: on the scaling set 709, 2896 and 11850 flips
     // at L1–L3 against 35 or 36, and 3, 4 and 5 left after flip removal against 0, 6 and 23. Moving
     // in 4–10 increments, with flip removal (and 3–5 SD iterations) after each, stalls at L2 and
-    // L3 after 50–60% of the way (at L2 with one constrained vertex's fan folded).
+    // L3 after 50–60% of the way (at L2 with one constrained vertex's fan folded). Starting
+    // instead from the harmonic (uniform-weight) layout with the constrained vertices at their
+    // targets and P's boundary on a circle around P0 and the targets: on two benchmark failures
+    // more flips to remove (patch-01.fold.1 205 against the move's 46, mushroom.dense.1 314
+    // against 122) and about as many left after flip removal and remeshing (37 against 31, 28
+    // against 30).
     t = StageControl::Clock::now();
     const Eigen::MatrixX2d P_fitted = UV;
     move_onto_targets(W);

@@ -104,7 +104,9 @@ struct Options {
                             // Which folds a case keeps is chaotic in where it starts: of the 19
                             // benchmark cases (791bf3a) that finished every attempt uncertified,
                             // Tutte's P0 certified 2 and the converged one 1. A failure then takes
-                            // up to three times as long
+                            // up to three times as long. P0s of 1, 3 and 10 SCAF iterations
+                            // certified none of the 15 cases the published run (feb9c62) left
+                            // uncertified after every attempt, so no more are tried
   double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 or
                                // a budget beyond the clock's range (centuries) = none; < 0 is an InputError.
                                // The Tutte embedding is always computed (288k vertices: 7 s)
