@@ -180,9 +180,9 @@ def success_by_group(groups, title):
     return _svg(width, height, body, title)
 
 
-def scaling(points, fit, stage_points, title):
+def scaling(points, fit, stage_points, title, target=None):
     """points: [(vertices, seconds, certified)], fit: (slope, intercept) of log10 t = a log10 n + b
-    or None, stage_points: {stage: [(vertices, seconds)]}."""
+    or None, stage_points: {stage: [(vertices, seconds)]}, target: (vertices, seconds) to mark, or None."""
     left, top, w, h = 80, 50, 520, 340
     width, height = left + w + 190, top + h + 60
     xs = [p[0] for p in points] or [1, 10]
@@ -223,5 +223,12 @@ def scaling(points, fit, stage_points, title):
                           size=12, weight="bold"))
     else:
         body.append(_text(left + 10, top + 18, "too few finished levels for a slope", size=12))
+    if target and ax.inside(*target):
+        X, Y = ax.px(target[0]), ax.py(target[1])
+        body.append(f"<path d='M {_num(X - 6)} {_num(Y)} L {_num(X)} {_num(Y - 6)} L {_num(X + 6)} {_num(Y)} "
+                    f"L {_num(X)} {_num(Y + 6)} Z' fill='none' stroke='#2a7' stroke-width='2'>"
+                    f"<title>target: {seconds_label(target[1])} at {vertex_label(target[0])} vertices</title></path>\n")
+        body.append(_text(X + 9, Y + 4, f"target: {seconds_label(target[1])} at {vertex_label(target[0])}",
+                          size=10, colour="#2a7"))
     body.append(_text(left + w + 16, legend_y + 14, "hollow red: not certified", size=9, colour="#555"))
     return _svg(width, height, body, title)

@@ -58,6 +58,7 @@ BUCKETS = [("<1k", 0, 1000), ("1k-10k", 1000, 10000), ("10k-100k", 10000, 100000
 TARGET_SUCCESS = 0.998
 TARGET_MEDIAN_S = 1.0
 TARGET_SLOPE = 1.2
+TARGET_LARGE_VERTICES, TARGET_LARGE_S = 100000, 10.0   # issue 3: under 10 s at 100k vertices
 REPEAT_BELOW_S = 60.0   # scaling levels solved faster than this are timed --scaling-runs times
 def marks(name):
     """The lines that enclose a generated section of a README."""
@@ -473,6 +474,17 @@ def rate_block(rows):
     return {"cases": n, "certified": ok, "failed": n - ok, "success_rate": (ok / n) if n else None}
 
 
+def loglog_interpolate(points, x):
+    """y at x on the log–log polyline through points [(x, y)] (sorted by x), with the two points
+    around x; None when no two points bracket it."""
+    points = sorted(points)
+    for (x0, y0), (x1, y1) in zip(points, points[1:]):
+        if x0 <= x <= x1 and x0 < x1:
+            f = (math.log10(x) - math.log10(x0)) / (math.log10(x1) - math.log10(x0))
+            return 10 ** (math.log10(y0) + f * (math.log10(y1) - math.log10(y0))), (x0, x1)
+    return None
+
+
 def fit_loglog(points):
     """Least squares of log10 t on log10 n: (slope, intercept), or None with < 2 points."""
     pts = [(math.log10(n), math.log10(t)) for n, t in points if n and t and n > 0 and t > 0]
@@ -670,6 +682,9 @@ def summarize(rows, info, previous=None):
                    f"finished; a certified level under {REPEAT_BELOW_S:g} s is solved --scaling-runs times and "
                    "its median run counts")}
     summary["not_reproduced"] = [lv["case_id"] for lv in summary["scaling"]["levels"] if lv["same_bits"] is False]
+    # Issue 3's large-mesh target, between the two certified levels around it.
+    large = loglog_interpolate([(int(r["vertices"]), num(r["solver_seconds"])) for r in finished
+                                if int(r["success"]) and num(r["solver_seconds"])], TARGET_LARGE_VERTICES)
     upto10k = [case_time(r) for r in corpus if int(r["vertices"]) <= 10000]
     med10k = median(upto10k)
     succ = summary["corpus"]["success_rate"]
@@ -680,7 +695,13 @@ def summarize(rows, info, previous=None):
                                                "cases": len([v for v in upto10k if v is not None]),
                                                "met": None if med10k is None else med10k < TARGET_MEDIAN_S},
         "scaling_slope": {"target": f"< {TARGET_SLOPE:g}", "value": summary["scaling"]["slope"],
-                          "met": None if fit is None else fit[0] < TARGET_SLOPE}}
+                          "met": None if fit is None else fit[0] < TARGET_SLOPE},
+        "seconds_at_100k_vertices": {"target": f"< {TARGET_LARGE_S:g} s (issue 3)",
+                                     "value": large[0] if large else None,
+                                     "between_levels": list(large[1]) if large else None,
+                                     "method": "log–log interpolation between the certified scaling levels "
+                                               f"around {TARGET_LARGE_VERTICES} vertices",
+                                     "met": None if large is None else large[0] < TARGET_LARGE_S}}
     corpus_dir = Path(info.get("corpus_dir", "."))
     turns = {r["case_id"]: turned_pair(r, corpus_dir) for r in corpus}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
@@ -725,6 +746,11 @@ def headline(s):
              f"- scaling: log–log slope of solve time against vertex count "
              f"{'—' if t['scaling_slope']['value'] is None else format(t['scaling_slope']['value'], '.3f')} "
              f"(target < 1.2: {met(t['scaling_slope']['met'])})"]
+    large = t.get("seconds_at_100k_vertices")
+    if large and large["value"] is not None:
+        lo, hi = large["between_levels"]
+        lines.append(f"- 100k vertices: {secs(large['value'])}, interpolated log–log between the scaling levels of "
+                     f"{lo} and {hi} vertices (issue 3's target < {TARGET_LARGE_S:g} s: {met(large['met'])})")
     if s["scaling_set"]["cases"]:
         repeated = [lv for lv in s["scaling"]["levels"] if lv.get("timed_runs", 1) > 1]
         differ = s.get("not_reproduced", [])
@@ -901,7 +927,8 @@ def write_plots(rows, summary, directory):
         stage_points = {k: v for k, v in stage_points.items() if v}
         fit = (sc["slope"], sc["intercept"]) if sc["slope"] is not None else None
         (directory / "scaling.svg").write_text(
-            bench_plots.scaling(points, fit, stage_points, f"Scaling: nefertiti, Loop levels {title_tail}"))
+            bench_plots.scaling(points, fit, stage_points, f"Scaling: nefertiti, Loop levels {title_tail}",
+                                (TARGET_LARGE_VERTICES, TARGET_LARGE_S)))
     elif (directory / "scaling.svg").exists():
         (directory / "scaling.svg").unlink()
 
