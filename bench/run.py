@@ -475,9 +475,12 @@ def rate_block(rows):
 
 
 def loglog_interpolate(points, x):
-    """y at x on the log–log polyline through points [(x, y)] (sorted by x), with the two points
-    around x; None when no two points bracket it."""
+    """(y, (x0, x1)) at x on the log–log polyline through points [(x, y)], x0 and x1 the points' x
+    around it (both x when a point lies at x); None when no points bracket it."""
     points = sorted(points)
+    for x0, y0 in points:
+        if x0 == x:
+            return y0, (x0, x0)
     for (x0, y0), (x1, y1) in zip(points, points[1:]):
         if x0 <= x <= x1 and x0 < x1:
             f = (math.log10(x) - math.log10(x0)) / (math.log10(x1) - math.log10(x0))
@@ -612,12 +615,14 @@ def against_previous(rows, previous):
     cases both ran: which changed verdict, and the time ratio of those that did the same work."""
     old_rows, old_info = previous
     old = {r["case_id"]: r for r in old_rows}
-    both = [r for r in rows if r["case_id"] in old]
+    # The same case: a rebuilt corpus may give an id to another case.
+    both = [r for r in rows if r["case_id"] in old and all(
+        str(r.get(k, "")) == str(old[r["case_id"]].get(k, "")) for k in ("seed", "vertices", "faces", "constraints"))]
     same = [r for r in both if same_work(r, old[r["case_id"]])]
     ratios = [case_time(r) / case_time(old[r["case_id"]]) for r in same
               if case_time(r) and case_time(old[r["case_id"]])]
     return {"git_commit": old_info.get("git_commit"), "date": old_info.get("date"),
-            "cases_in_both": len(both), "same_work": len(same),
+            "cases_in_both": len(both), "same_work": len(same), "timed": len(ratios),
             "time_ratio": {"median": median(ratios), "p10": quantile(ratios, 0.1), "p90": quantile(ratios, 0.9)},
             "newly_certified": [r["case_id"] for r in both if certified(r) and not certified(old[r["case_id"]])],
             "no_longer_certified": [r["case_id"] for r in both if not certified(r) and certified(old[r["case_id"]])],
@@ -749,8 +754,13 @@ def headline(s):
     large = t.get("seconds_at_100k_vertices")
     if large and large["value"] is not None:
         lo, hi = large["between_levels"]
-        lines.append(f"- 100k vertices: {secs(large['value'])}, interpolated log–log between the scaling levels of "
-                     f"{lo} and {hi} vertices (issue 3's target < {TARGET_LARGE_S:g} s: {met(large['met'])})")
+        where = (f"the scaling level of {lo} vertices" if lo == hi else
+                 f"interpolated log–log between the scaling levels of {lo} and {hi} vertices")
+        lines.append(f"- 100k vertices: {secs(large['value'])}, {where} "
+                     f"(issue 3's target < {TARGET_LARGE_S:g} s: {met(large['met'])})")
+    elif large and s["scaling_set"]["cases"]:
+        lines.append(f"- 100k vertices: — (no certified scaling levels on both sides of {TARGET_LARGE_VERTICES}; "
+                     f"issue 3's target < {TARGET_LARGE_S:g} s: {met(None)})")
     if s["scaling_set"]["cases"]:
         repeated = [lv for lv in s["scaling"]["levels"] if lv.get("timed_runs", 1) > 1]
         differ = s.get("not_reproduced", [])
@@ -822,7 +832,8 @@ def comparison_line(s):
             f"{a['cases_in_both']} cases both ran, {a['same_work']} did the same work (certified both times with "
             "the same energy and the same iterations at every stage)")
     if t["median"] is not None:
-        text += (f"; their solve time this run / then: median {t['median']:.2f}, "
+        timed = "" if a.get("timed", a["same_work"]) == a["same_work"] else f" ({a['timed']} with both times)"
+        text += (f"; their solve time this run / then{timed}: median {t['median']:.2f}, "
                  f"10th–90th percentile {t['p10']:.2f}–{t['p90']:.2f}")
     changed = []
     if a["newly_certified"]:
@@ -997,17 +1008,22 @@ def update_readmes(summary, run_dir):
     log(f"updated bench/README.md, README.md and {PUBLISH_DIR.relative_to(REPO)}/")
 
 
-def previous_run(run_dir, info):
-    """The published run before this one (bench/latest/), as (rows, provenance), or None. Kept in the
-    run directory (previous.csv, previous.json) the first time, so that summarizing the run again,
-    after it was published itself, still compares it with the run it followed."""
+def previous_run(run_dir, info, rows):
+    """The published run before this one (bench/latest/), as (rows, provenance), or None: none when
+    it started no earlier than this run (it is this run, or a later one) or shares no case with it.
+    Kept in the run directory (previous.csv, previous.json) the first time, so that summarizing the
+    run again, after it was published itself, still compares it with the run it followed."""
     kept_csv, kept_info = run_dir / "previous.csv", run_dir / "previous.json"
     if not kept_csv.exists():
         published = load_json(PUBLISH_DIR / "summary.json")
         if not published or not (PUBLISH_DIR / "latest.csv").exists():
             return None
-        if (published.get("date"), published.get("git_commit")) == (info.get("date"), info.get("git_commit")):
-            return None  # this run is the published one, and its predecessor was not kept
+        if not str(published.get("date") or "") < str(info.get("date") or ""):  # ISO 8601, one time zone
+            return None
+        with open(PUBLISH_DIR / "latest.csv") as f:
+            published_rows = list(csv.DictReader(f))
+        if not {r["case_id"] for r in published_rows} & {r["case_id"] for r in rows}:
+            return None
         shutil.copyfile(PUBLISH_DIR / "latest.csv", kept_csv)
         kept_info.write_text(json.dumps({k: published.get(k) for k in ("subset", "command", "date", "git_commit")},
                                         indent=2) + "\n")
@@ -1016,7 +1032,7 @@ def previous_run(run_dir, info):
 
 
 def finish(rows, info, run_dir, out_dir, update_readme):
-    summary = summarize(rows, info, previous_run(run_dir, info))
+    summary = summarize(rows, info, previous_run(run_dir, info, rows))
     write_csv(run_dir / "results.csv", rows)
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     write_plots(rows, summary, run_dir)
