@@ -26,6 +26,10 @@ if(INJECTIVE_PARAM_BUILD_TESTS AND TARGET injective-param)
       "echo 'bench_smoke: python3 not found; install it (scripts/install-deps.sh does)' >&2; exit 1")
   endif()
   set_tests_properties(bench_smoke PROPERTIES TIMEOUT 900 LABELS bench)
+  # The runner's summary arithmetic (comparison with the previous run, quantiles, the 100k target).
+  if(Python3_Interpreter_FOUND)
+    add_test(NAME bench_runner COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_test.py)
+  endif()
   add_test(NAME ip_corpus
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/corpus_tool_test.sh $<TARGET_FILE:ip-corpus> ${PROJECT_SOURCE_DIR}
       $<TARGET_FILE:injective-param>)

@@ -1,0 +1,99 @@
+#!/usr/bin/env python3
+"""Unit tests of bench/run.py's summary arithmetic (ctest: bench_runner): the comparison with the
+previous published run, the quantiles it reports, and issue 3's 100k-vertex interpolation."""
+import math
+import random
+import statistics
+import sys
+import unittest
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import run  # noqa: E402
+
+
+def row(case_id, success=1, energy=1.5, seconds=1.0, seed=7, iterations=None):
+    r = {"case_id": case_id, "success": success, "energy": energy, "solver_seconds": seconds, "wall_seconds": seconds,
+         "seed": seed, "vertices": 100, "faces": 180, "constraints": 5}
+    for stage in run.STAGES:
+        r[f"it_{stage}"] = (iterations or {}).get(stage, 3)
+    return r
+
+
+class Quantile(unittest.TestCase):
+    def test_matches_the_inclusive_definition(self):
+        rng = random.Random(3)
+        for n in (2, 3, 10, 311):
+            values = [rng.uniform(0.5, 2) for _ in range(n)]
+            deciles = statistics.quantiles(values, n=10, method="inclusive")
+            self.assertAlmostEqual(run.quantile(values, 0.1), deciles[0], places=12)
+            self.assertAlmostEqual(run.quantile(values, 0.9), deciles[-1], places=12)
+            self.assertAlmostEqual(run.quantile(values, 0.5), statistics.median(values), places=12)
+
+    def test_none_and_empty(self):
+        self.assertIsNone(run.quantile([], 0.5))
+        self.assertIsNone(run.quantile([None], 0.5))
+        self.assertEqual(run.quantile([None, 4.0], 0.9), 4.0)
+
+
+class LogLogInterpolation(unittest.TestCase):
+    def test_a_power_law_is_followed_exactly(self):
+        law = [(n, 2e-5 * n ** 1.3) for n in (1159, 4565, 18121, 72209, 288289)]
+        value, around = run.loglog_interpolate(list(reversed(law)), 100000)
+        self.assertAlmostEqual(value, 2e-5 * 100000 ** 1.3, delta=1e-9 * value)
+        self.assertEqual(around, (72209, 288289))
+
+    def test_a_point_at_x_and_x_outside(self):
+        self.assertEqual(run.loglog_interpolate([(1000, 1.0), (100000, 5.0)], 100000), (5.0, (100000, 100000)))
+        self.assertIsNone(run.loglog_interpolate([(1000, 1.0), (10000, 10.0)], 100000))
+        self.assertIsNone(run.loglog_interpolate([], 100000))
+
+
+class AgainstPrevious(unittest.TestCase):
+    def test_same_work_ratio_and_verdicts(self):
+        old = [row("a", seconds=2.0), row("b", seconds=4.0), row("c", energy=1.6), row("d", iterations={"pull": 9}),
+               row("e", success=0), row("f"), row("g", seed=8), row("h", seconds="")]
+        new = [row("a", seconds=1.0), row("b", seconds=3.0), row("c"), row("d"), row("e"), row("f", success=0),
+               row("g"), row("h"), row("z")]
+        a = run.against_previous(new, (old, {"git_commit": "abc", "date": "2026-12-01T00:00:00+00:00"}))
+        self.assertEqual(a["cases_in_both"], 7)                 # z is new; g is another case under the same id
+        self.assertEqual(a["same_work"], 3)                     # a, b, h (c: energy, d: iterations differ)
+        self.assertEqual(a["timed"], 2)                         # h has no time the first time
+        self.assertAlmostEqual(a["time_ratio"]["median"], (0.5 + 0.75) / 2)
+        self.assertEqual(a["newly_certified"], ["e"])
+        self.assertEqual(a["no_longer_certified"], ["f"])
+        line = run.comparison_line({"against_previous": a})[0]
+        self.assertIn("of the 7 cases both ran, 3 did the same work", line)
+        self.assertIn("(2 with both times)", line)
+        self.assertIn("certified now, not then: e", line)
+
+    def test_rows_read_back_from_csv_compare_like_fresh_ones(self):
+        fresh = [row("a", seconds=1.25, energy=0.1 + 0.2)]
+        as_text = [{k: str(v) for k, v in r.items()} for r in fresh]
+        a = run.against_previous(fresh, (as_text, {}))
+        self.assertEqual((a["same_work"], a["time_ratio"]["median"]), (1, 1.0))
+
+    def test_no_common_case_means_no_line(self):
+        a = run.against_previous([row("a")], ([row("b")], {}))
+        self.assertEqual(run.comparison_line({"against_previous": a}), [])
+        self.assertEqual(run.comparison_line({"against_previous": None}), [])
+
+
+class Headline(unittest.TestCase):
+    def summary(self, large):
+        return {"targets": {"success_rate": {"met": None}, "median_seconds_up_to_10k_vertices": {"value": 0.3, "met": True},
+                            "scaling_slope": {"value": 1.1, "met": True}, "seconds_at_100k_vertices": large},
+                "corpus": {"success_rate": None, "cases": 0}, "scaling_set": {"cases": 5, "certified": 5},
+                "scaling": {"levels": []}, "overall": {"failed": 0}, "failure_kinds": {}, "disagreements": []}
+
+    def test_the_100k_target_is_reported_or_said_not_measured(self):
+        met = "\n".join(run.headline(self.summary({"value": 28.5, "between_levels": [72209, 288289], "met": False})))
+        self.assertIn("100k vertices: 28.5 s, interpolated log–log between the scaling levels of 72209 and 288289", met)
+        self.assertIn("**missed**", met)
+        missing = "\n".join(run.headline(self.summary({"value": None, "between_levels": None, "met": None})))
+        self.assertIn("100k vertices: — (no certified scaling levels on both sides of 100000", missing)
+        self.assertIn("not measured", missing)
+
+
+if __name__ == "__main__":
+    unittest.main()
