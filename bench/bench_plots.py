@@ -26,10 +26,12 @@ def _svg(width, height, body, title):
             + "".join(body) + "</svg>\n")
 
 
-def _text(x, y, s, anchor="start", size=11, weight="normal", colour="#222", rotate=None):
+def _text(x, y, s, anchor="start", size=11, weight="normal", colour="#222", rotate=None, halo=False):
     transform = f" transform='rotate({rotate} {_num(x)} {_num(y)})'" if rotate is not None else ""
+    # a white outline under the glyphs keeps a label readable over the lines it crosses
+    outline = " stroke='white' stroke-width='3' paint-order='stroke'" if halo else ""
     return (f"<text x='{_num(x)}' y='{_num(y)}' text-anchor='{anchor}' font-size='{size}' "
-            f"font-weight='{weight}' fill='{colour}'{transform}>{escape(str(s))}</text>\n")
+            f"font-weight='{weight}' fill='{colour}'{outline}{transform}>{escape(str(s))}</text>\n")
 
 
 def vertex_label(v):
@@ -229,6 +231,6 @@ def scaling(points, fit, stage_points, title, target=None):
                     f"L {_num(X)} {_num(Y + 6)} Z' fill='none' stroke='#2a7' stroke-width='2'>"
                     f"<title>target: {seconds_label(target[1])} at {vertex_label(target[0])} vertices</title></path>\n")
         body.append(_text(X + 9, Y + 4, f"target: {seconds_label(target[1])} at {vertex_label(target[0])}",
-                          size=10, colour="#2a7"))
+                          size=10, colour="#2a7", halo=True))
     body.append(_text(left + w + 16, legend_y + 14, "hollow red: not certified", size=9, colour="#555"))
     return _svg(width, height, body, title)
