@@ -832,7 +832,7 @@ def comparison_line(s):
             f"{a['cases_in_both']} cases both ran, {a['same_work']} did the same work (certified both times with "
             "the same energy and the same iterations at every stage)")
     if t["median"] is not None:
-        timed = "" if a.get("timed", a["same_work"]) == a["same_work"] else f" ({a['timed']} with both times)"
+        timed = "" if a["timed"] == a["same_work"] else f" ({a['timed']} with both times)"
         text += (f"; their solve time this run / then{timed}: median {t['median']:.2f}, "
                  f"10th–90th percentile {t['p10']:.2f}–{t['p90']:.2f}")
     changed = []
@@ -846,8 +846,8 @@ def comparison_line(s):
 def summary_markdown(s, plot_prefix="", failures_limit=None):
     lines = [f"Subset `{s['subset']}`: {s['overall']['cases']} cases. " + provenance(s), ""]
     lines += headline(s) + [""]
-    if comparison_line(s):
-        lines += comparison_line(s) + [""]
+    comparison = comparison_line(s)
+    lines += comparison + [""] * len(comparison)
     if s.get("witness", {}).get("cases"):
         w = s["witness"]
         lines += [f"Against each case's witness (a layout known to meet its targets): the certified result's SD "
@@ -997,9 +997,10 @@ def update_readmes(summary, run_dir):
     bench_text = "\n".join([note, "", summary_markdown(summary, plot_prefix="latest/", failures_limit=40)])
     replace_between_markers(REPO / "bench" / "README.md", bench_text)
     stage_table = [""] + scaling_stage_table(summary) if summary["scaling"]["levels"] else []
+    comparison = comparison_line(summary)
     main_text = "\n".join([note, "", f"Subset `{summary['subset']}`, {summary['overall']['cases']} cases. "
                            + provenance(summary), ""] + headline(summary)
-        + ([""] + comparison_line(summary) if comparison_line(summary) else []) + stage_table + [
+        + [""] * len(comparison) + comparison + stage_table + [
         "", "Per-regime, per-size and scaling tables, the plots and every failure with its reason: "
         "[bench/README.md](bench/README.md#latest-results), "
         "[bench/latest/summary.md](bench/latest/summary.md).", "",
@@ -1014,21 +1015,22 @@ def previous_run(run_dir, info, rows):
     Kept in the run directory (previous.csv, previous.json) the first time, so that summarizing the
     run again, after it was published itself, still compares it with the run it followed."""
     kept_csv, kept_info = run_dir / "previous.csv", run_dir / "previous.json"
-    if not kept_csv.exists():
-        published = load_json(PUBLISH_DIR / "summary.json")
-        if not published or not (PUBLISH_DIR / "latest.csv").exists():
-            return None
-        if not str(published.get("date") or "") < str(info.get("date") or ""):  # ISO 8601, one time zone
-            return None
-        with open(PUBLISH_DIR / "latest.csv") as f:
-            published_rows = list(csv.DictReader(f))
-        if not {r["case_id"] for r in published_rows} & {r["case_id"] for r in rows}:
-            return None
-        shutil.copyfile(PUBLISH_DIR / "latest.csv", kept_csv)
-        kept_info.write_text(json.dumps({k: published.get(k) for k in ("subset", "command", "date", "git_commit")},
-                                        indent=2) + "\n")
-    with open(kept_csv) as f:
-        return list(csv.DictReader(f)), load_json(kept_info) or {}
+    if kept_csv.exists():
+        with open(kept_csv) as f:
+            return list(csv.DictReader(f)), load_json(kept_info) or {}
+    published = load_json(PUBLISH_DIR / "summary.json")
+    if not published or not (PUBLISH_DIR / "latest.csv").exists():
+        return None
+    if not str(published.get("date") or "") < str(info.get("date") or ""):  # ISO 8601, one time zone
+        return None
+    with open(PUBLISH_DIR / "latest.csv") as f:
+        published_rows = list(csv.DictReader(f))
+    if not {r["case_id"] for r in published_rows} & {r["case_id"] for r in rows}:
+        return None
+    shutil.copyfile(PUBLISH_DIR / "latest.csv", kept_csv)
+    kept = {k: published.get(k) for k in ("subset", "command", "date", "git_commit")}
+    kept_info.write_text(json.dumps(kept, indent=2) + "\n")
+    return published_rows, kept
 
 
 def finish(rows, info, run_dir, out_dir, update_readme):
