@@ -340,6 +340,7 @@ struct Pipeline {
     std::vector<StageStats> stages;
     int remesh_rounds = 0;
     double step_seconds = 0;  // StageControl::step_seconds as the attempt left it
+    double energy = 0;        // after step 7, when compare_routes ran it
   };
 
   // Steps 2–5' from the unconstrained layout P0. Returns the flips left; `best` and `fewest` follow
@@ -443,7 +444,61 @@ struct Pipeline {
     // Written only now: the attempts still running read the control.
     attempt = first + last;
     control.step_seconds = step_seconds;
+    if (flips == 0) compare_routes(attempts, routes, last, P_fitted, best, run_one);
     return flips;
+  }
+
+  // A second opinion on a distorted success: which route a pull takes decides around which
+  // constrained vertices the mesh winds, and a certified layout can be wound far tighter than
+  // another route's (lion-head-patch2.perturb.1, SD energy after step 7: straight 967, farthest
+  // first 17.7, turning 24.2). When the certified layout's energy is above
+  // Options::compare_routes_above times the fitted P0's, the first pull of each later route, with
+  // the certifying attempt's step rule, runs too; each certified layout goes through step 7, and
+  // the lowest energy wins, so that (short of a time limit) the result is never more distorted
+  // than without the comparison: step 7 starts from the same layout either way. They are
+  // later attempts in attempt order, and the winner is the first of the lowest: the bits stay
+  // those of a run that makes them one by one.
+  template <class RunOne>
+  void compare_routes(const std::vector<Attempt>& attempts, const Goals* routes, int won,
+                      const Eigen::MatrixX2d& P_fitted, Eigen::MatrixX2d& best, RunOne& run_one) {
+    if (options.compare_routes_above <= 0 || control.expired()) return;
+    if (!(symmetric_dirichlet(mesh_rest, F, best) >
+          options.compare_routes_above * symmetric_dirichlet(mesh_rest, F, P_fitted)))
+      return;
+    const Attempt& winner = attempts[won];
+    std::vector<int> others;
+    for (const Goals* route = winner.route ? winner.route + 1 : routes; route != routes + 3; ++route)
+      for (std::size_t j = won + 1; j < attempts.size(); ++j)
+        if (attempts[j].route == route && (!winner.route || attempts[j].method == winner.method)) {
+          others.push_back(static_cast<int>(j));
+          break;
+        }
+    if (others.empty()) return;
+    const std::vector<int> constrained = constrained_vertices();
+    auto optimize = [&](Eigen::MatrixX2d& P, const StageControl& c, std::vector<StageStats>& stages) {
+      stages.push_back(minimize_symmetric_dirichlet(V, F, P, constrained, options.sd, c));
+      return stages.back().energy_after;
+    };
+    std::vector<StageStats> stages;
+    double lowest = optimize(best, control, stages);
+    for (StageStats& stage : stages) record(std::move(stage));
+    ++attempt;  // Progress numbers them as the next attempts made, whatever their place in `attempts`
+    double step_seconds = control.step_seconds;
+    run_in_order(
+        static_cast<int>(others.size()),
+        [&](int k, const StageControl& c) {
+          Outcome out = run_one(others[k], c);
+          if (out.flips == 0) out.energy = optimize(out.P, c, out.stages);
+          return out;
+        },
+        [&](int, Outcome& out) {
+          for (StageStats& stage : out.stages) record(std::move(stage));
+          result.remesh_rounds += out.remesh_rounds;
+          step_seconds = out.step_seconds;
+          if (out.flips == 0 && out.energy < lowest) lowest = out.energy, best = std::move(out.P);
+          return true;
+        });
+    control.step_seconds = step_seconds;
   }
 
   // Runs attempts 0..count-1 of constrain(), `threads` at a time in their order (as
@@ -648,6 +703,8 @@ void validate_solve_options(const Options& options) {
   for (std::size_t i = 0; i < options.pull_methods.size(); ++i)
     require_option(is_sd_method(options.pull_methods[i]), entry("Options::pull_methods", i),
                    "must be ProjectedNewton, Slim or Hybrid", static_cast<int>(options.pull_methods[i]));
+  require_option(options.compare_routes_above >= 0 && !std::isnan(options.compare_routes_above),
+                 "Options::compare_routes_above", "must be 0 (never) or more", options.compare_routes_above);
   for (std::size_t i = 0; i < options.restart_inits.size(); ++i)
     require_option(options.restart_inits[i] >= -1, entry("Options::restart_inits", i),
                    "must be a SCAF iteration count (-1 = to convergence)", options.restart_inits[i]);

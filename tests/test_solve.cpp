@@ -391,6 +391,55 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   CHECK_THROWS_WITH(solve(e.data.V, e.data.F, swapped, hybrid), Catch::Contains("Options::threads"));
 }
 
+TEST_CASE("solve: a distorted success is compared with the other routes' and never made worse", "[solve]") {
+  // The seven trading places of the test above, certified by Hybrid's farthest-first pull. With
+  // the comparison asked for at any energy, the turning route's first pull runs as well (its
+  // five legs), each certified layout goes through step 7, and the lower energy is kept.
+  const Example e = load("bumpy_square.obj");
+  const ConstraintMap swapped{{788, {-0.17832215201515145, 0.45640200524136393}},
+                              {840, {-0.38592923114435934, -0.24715049924247653}},
+                              {1373, {-0.84915718052268252, -0.31428653032936277}},
+                              {1694, {-1.0814190991869512, -0.16227681461245691}},
+                              {1744, {-1.2424927765845937, -0.11620016143882403}},
+                              {1837, {-1.3967650188885852, -0.14637873515049149}},
+                              {1974, {0.12666589917991472, 0.22840011110437844}}};
+  Options off;
+  off.pull_methods = {SdMethod::Hybrid};
+  off.compare_routes_above = 0;
+  Options on = off;
+  on.compare_routes_above = 1e-9;
+  std::vector<Progress> calls;
+  on.progress = [&](const Progress& p) { calls.push_back(p); };
+  const Result first = solve(e.data.V, e.data.F, swapped, off);
+  const Result compared = solve(e.data.V, e.data.F, swapped, on);
+  require_certified(e, swapped, first);
+  require_certified(e, swapped, compared);
+  CHECK(compared.energy <= first.energy);
+  auto count = [](const Result& r, const char* stage) {
+    return std::count_if(r.stages.begin(), r.stages.end(), [&](const StageStats& s) { return s.stage == stage; });
+  };
+  CHECK(count(compared, "pull") == count(first, "pull") + Options{}.pull_path_steps);
+  // Step 7 for each certified layout, then once more for the one kept.
+  CHECK(count(compared, "sd_optimizer") >= 2);
+  // The comparison's attempts are numbered on from the certified one, within the announced count.
+  REQUIRE(!calls.empty());
+  for (std::size_t i = 1; i < calls.size(); ++i)
+    CHECK((calls[i].attempt == calls[i - 1].attempt || calls[i].attempt == calls[i - 1].attempt + 1));
+  CHECK(calls.back().stage == "sd_optimizer");
+  CHECK(calls.back().attempt <= calls.back().attempts);
+
+  on.progress = nullptr;
+  for (const int threads : {1, 2}) {
+    INFO(threads << " thread(s)");
+    on.threads = threads;
+    require_same_run(solve(e.data.V, e.data.F, swapped, on), compared);
+  }
+  for (const double bad : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
+    on.compare_routes_above = bad;
+    CHECK_THROWS_WITH(solve(e.data.V, e.data.F, swapped, on), Catch::Contains("Options::compare_routes_above"));
+  }
+}
+
 TEST_CASE("solve: the ends of a strip constrained to cross", "[solve]") {
   // cylinder_270.obj is a 61×13 grid (vertex j*61 + i); its two short ends are columns 0 and 60.
   const Example e = load("cylinder_270.obj");

@@ -51,9 +51,10 @@ struct Progress {
   double fraction;    // rough completion of that stage in [0, 1]
   int attempt = 1;    // which try at reaching the targets runs: 1 = the first P0 and the jump
                       // (steps 1–6), then one per pull (step 5') and per restart (Options::
-                      // restart_inits), in the order solve() makes them; during step 7
-                      // (stage "sd_optimizer") the attempt that certified
+                      // restart_inits, compare_routes_above), in the order solve() makes
+                      // them; during step 7 (stage "sd_optimizer") the last one made
   int attempts = 1;   // the most tries this solve can make: it stops at the first certified one
+                      // (and the few that compare_routes_above adds after it)
 };
 
 struct Options {
@@ -98,6 +99,10 @@ struct Options {
                             // against 85, L3 34 against 91). Which folds a case keeps is chaotic
                             // in the path: of the 260 benchmark cases up to 5k vertices, Newton
                             // alone lost 6 that Hybrid certifies and gained 1; both, 1 gained
+  double compare_routes_above = 10;  // when an attempt certifies a layout whose SD energy is above
+                            // this many times the fitted P0's, the first pull of each later route
+                            // (same step rule) runs too and the lowest-energy certified layout is
+                            // kept; 0 = never (solve.cpp, compare_routes, says why)
   std::vector<int> restart_inits = {0, -1};  // when every attempt above fails: all of steps 2–5'
                             // again from a P0 made with each of these InitOptions::scaf_iterations
                             // in turn (0 = Tutte only, -1 = SCAF to convergence); empty = none.
