@@ -95,6 +95,7 @@ struct Pipeline {
   RestShape mesh_rest;             // P's faces in 3D, the same for every round
   std::vector<int> boundary_loop;  // P's boundary, counter-clockwise
   int attempt = 1;                 // Progress::attempt
+  StageStats step7;                // step 7 of the layout constrain() returned certified
 
   void record(StageStats stats) {
     result.stages.push_back(std::move(stats));
@@ -340,11 +341,11 @@ struct Pipeline {
     std::vector<StageStats> stages;
     int remesh_rounds = 0;
     double step_seconds = 0;  // StageControl::step_seconds as the attempt left it
-    double energy = 0;        // after step 7, when compare_routes ran it
   };
 
-  // Steps 2–5' from the unconstrained layout P0. Returns the flips left; `best` and `fewest` follow
-  // the attempt with the fewest flips so far, across calls (on 0, best is the flip-free layout).
+  // Steps 2–5' from the unconstrained layout P0, and step 7 once certified. Returns the flips
+  // left; `best` and `fewest` follow the attempt with the fewest flips so far, across calls (on 0,
+  // best is the certified layout after step 7).
   int constrain(Eigen::MatrixX2d UV, Eigen::MatrixX2d& best, int& fewest) {
     const int n = static_cast<int>(V.rows());
 
@@ -408,7 +409,7 @@ struct Pipeline {
         }
     const int first = attempt;
     auto run_one = [&](int i, const StageControl& worker_control) {
-      Pipeline worker{V, F, constraints, options, worker_control, {}, mesh_rest, boundary_loop, first + i};
+      Pipeline worker{V, F, constraints, options, worker_control, {}, mesh_rest, boundary_loop, first + i, {}};
       Outcome out;
       Eigen::MatrixX2d W_i;
       Scaffold S_i;
@@ -444,26 +445,35 @@ struct Pipeline {
     // Written only now: the attempts still running read the control.
     attempt = first + last;
     control.step_seconds = step_seconds;
-    if (flips == 0) compare_routes(attempts, routes, last, P_fitted, best, run_one);
+    if (flips == 0) optimize_and_compare(attempts, routes, last, P_fitted, best, run_one);
     return flips;
   }
 
-  // A second opinion on a distorted success: which route a pull takes decides around which
-  // constrained vertices the mesh winds, and a certified layout can be wound far tighter than
-  // another route's (lion-head-patch2.perturb.1, SD energy after step 7: straight 967, farthest
-  // first 17.7, turning 24.2). When the certified layout's energy is above
-  // Options::compare_routes_above times the fitted P0's, the first pull of each later route, with
-  // the certifying attempt's step rule, runs too; each certified layout goes through step 7, and
-  // the lowest energy wins, so that (short of a time limit) the result is never more distorted
-  // than without the comparison: step 7 starts from the same layout either way. They are
-  // later attempts in attempt order, and the winner is the first of the lowest: the bits stay
-  // those of a run that makes them one by one.
+  // 7, and a second opinion on a distorted success. Which route a pull takes decides around
+  // which constrained vertices the mesh winds, and a certified layout can be wound far tighter
+  // than another route's (lion-head-patch2.perturb.1, SD energy after step 7: straight 967,
+  // farthest first 17.7, turning 24.2). So step 7 runs here, on the certified layout; when its
+  // energy is still above Options::compare_routes_above times the fitted P0's, the first pull of
+  // each later route, with the certifying attempt's step rule, runs too, each layout it certifies
+  // goes through step 7, and the lowest energy is kept (a tie keeps the earlier). Short of a
+  // time limit the result is never more distorted than without the comparison, whose step 7 is
+  // the first one here. The gate is on the energy after step 7: before it, a jump's layout is
+  // often tens of times P0's and step 7 brings it down to a few times (scaling L1: 11.3 either
+  // way, at 2.4 times the time when the gate looked before step 7). The comparison's attempts
+  // come after the certified one in attempt order: the bits stay those of a run that makes them
+  // one by one.
   template <class RunOne>
-  void compare_routes(const std::vector<Attempt>& attempts, const Goals* routes, int won,
-                      const Eigen::MatrixX2d& P_fitted, Eigen::MatrixX2d& best, RunOne& run_one) {
-    if (options.compare_routes_above <= 0 || control.expired()) return;
-    if (!(symmetric_dirichlet(mesh_rest, F, best) >
-          options.compare_routes_above * symmetric_dirichlet(mesh_rest, F, P_fitted)))
+  void optimize_and_compare(const std::vector<Attempt>& attempts, const Goals* routes, int won,
+                            const Eigen::MatrixX2d& P_fitted, Eigen::MatrixX2d& best, RunOne& run_one) {
+    const std::vector<int> constrained = constrained_vertices();
+    auto optimize = [&](Eigen::MatrixX2d& P, const StageControl& c) {
+      c.report("sd_optimizer", 0);
+      return minimize_symmetric_dirichlet(V, F, P, constrained, options.sd, c);
+    };
+    step7 = optimize(best, control);
+    record(StageStats(step7));
+    if (options.compare_routes_above <= 0 || control.expired() ||
+        !(step7.energy_after > options.compare_routes_above * symmetric_dirichlet(mesh_rest, F, P_fitted)))
       return;
     const Attempt& winner = attempts[won];
     std::vector<int> others;
@@ -474,30 +484,29 @@ struct Pipeline {
           break;
         }
     if (others.empty()) return;
-    const std::vector<int> constrained = constrained_vertices();
-    auto optimize = [&](Eigen::MatrixX2d& P, const StageControl& c, std::vector<StageStats>& stages) {
-      stages.push_back(minimize_symmetric_dirichlet(V, F, P, constrained, options.sd, c));
-      return stages.back().energy_after;
-    };
-    std::vector<StageStats> stages;
-    double lowest = optimize(best, control, stages);
-    for (StageStats& stage : stages) record(std::move(stage));
-    ++attempt;  // Progress numbers them as the next attempts made, whatever their place in `attempts`
+    const int numbered = ++attempt;  // Progress numbers them on, whatever their place in `attempts`
+    int taken = 0;
     double step_seconds = control.step_seconds;
     run_in_order(
         static_cast<int>(others.size()),
         [&](int k, const StageControl& c) {
           Outcome out = run_one(others[k], c);
-          if (out.flips == 0) out.energy = optimize(out.P, c, out.stages);
+          if (out.flips == 0) {
+            out.stages.push_back(optimize(out.P, c));
+            out.step_seconds = c.step_seconds;
+          }
           return out;
         },
-        [&](int, Outcome& out) {
-          for (StageStats& stage : out.stages) record(std::move(stage));
+        [&](int k, Outcome& out) {
+          for (const StageStats& stage : out.stages) record(StageStats(stage));
           result.remesh_rounds += out.remesh_rounds;
           step_seconds = out.step_seconds;
-          if (out.flips == 0 && out.energy < lowest) lowest = out.energy, best = std::move(out.P);
+          taken = k;
+          if (out.flips == 0 && out.stages.back().energy_after < step7.energy_after)
+            step7 = out.stages.back(), best = std::move(out.P);
           return true;
         });
+    attempt = numbered + taken;  // the last one made (one the deadline kept from starting is not)
     control.step_seconds = step_seconds;
   }
 
@@ -658,16 +667,12 @@ struct Pipeline {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
       return finish(UV, why, start, fewest);
     }
-    const std::vector<int> constrained = constrained_vertices();
-
-    // 7. lower the distortion with the constrained vertices fixed, staying injective.
-    const bool expired_before = control.expired();
-    control.report("sd_optimizer", 0);
-    record(minimize_symmetric_dirichlet(V, F, UV, constrained, options.sd, control));
+    // 7. (in optimize_and_compare) lowered the distortion with the constrained vertices fixed,
+    // staying injective.
     control.report("sd_optimizer", 1);
-    return finish(UV, expired_before     ? "time limit reached before distortion optimization"
-                      : control.expired() ? "time limit reached during distortion optimization"
-                                          : "",
+    return finish(UV, !step7.stopped_by_time     ? ""
+                      : step7.iterations == 0 ? "time limit reached before distortion optimization"
+                                              : "time limit reached during distortion optimization",
                   start);
   }
 };
@@ -718,7 +723,7 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
   std::vector<std::string> warnings = validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
   validate_layout_range(V, F, constraints);
-  Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}};
+  Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}, 1, {}};
   // A limit past the clock's range (about 292 years of nanoseconds from its epoch) is none: the
   // sum would overflow into the past and stop the run at once.
   const auto now = StageControl::Clock::now();

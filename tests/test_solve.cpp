@@ -350,6 +350,7 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
                               {1974, {0.12666589917991472, 0.22840011110437844}}};
   Options hybrid;
   hybrid.pull_methods = {SdMethod::Hybrid};
+  hybrid.compare_routes_above = 0;  // the pulls counted below stop at the first certified one
   Options without = hybrid;
   without.pull_groups = 1;
   without.restart_inits = {};  // the other routes from the one P0
@@ -392,51 +393,57 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
 }
 
 TEST_CASE("solve: a distorted success is compared with the other routes' and never made worse", "[solve]") {
-  // The seven trading places of the test above, certified by Hybrid's farthest-first pull. With
-  // the comparison asked for at any energy, the turning route's first pull runs as well (its
-  // five legs), each certified layout goes through step 7, and the lower energy is kept.
-  const Example e = load("bumpy_square.obj");
-  const ConstraintMap swapped{{788, {-0.17832215201515145, 0.45640200524136393}},
-                              {840, {-0.38592923114435934, -0.24715049924247653}},
-                              {1373, {-0.84915718052268252, -0.31428653032936277}},
-                              {1694, {-1.0814190991869512, -0.16227681461245691}},
-                              {1744, {-1.2424927765845937, -0.11620016143882403}},
-                              {1837, {-1.3967650188885852, -0.14637873515049149}},
-                              {1974, {0.12666589917991472, 0.22840011110437844}}};
+  auto count = [](const Result& r, const char* stage) {
+    return std::count_if(r.stages.begin(), r.stages.end(), [&](const StageStats& s) { return s.stage == stage; });
+  };
+  // The saddle's scattered constraints without the untangler: the straight pull certifies. With
+  // the comparison asked for at any energy, farthest first and turning run as well and both
+  // certify; each certified layout goes through step 7, and the least distorted is the result.
+  const Example e = load("saddle.obj");
+  const ConstraintMap scattered = read_constraints(
+      std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle_scattered.constraints", static_cast<int>(e.data.V.rows()));
   Options off;
-  off.pull_methods = {SdMethod::Hybrid};
+  off.flips.winslow_rounds = 0;
   off.compare_routes_above = 0;
   Options on = off;
   on.compare_routes_above = 1e-9;
   std::vector<Progress> calls;
   on.progress = [&](const Progress& p) { calls.push_back(p); };
-  const Result first = solve(e.data.V, e.data.F, swapped, off);
-  const Result compared = solve(e.data.V, e.data.F, swapped, on);
-  require_certified(e, swapped, first);
-  require_certified(e, swapped, compared);
-  CHECK(compared.energy <= first.energy);
-  auto count = [](const Result& r, const char* stage) {
-    return std::count_if(r.stages.begin(), r.stages.end(), [&](const StageStats& s) { return s.stage == stage; });
-  };
-  CHECK(count(compared, "pull") == count(first, "pull") + Options{}.pull_path_steps);
-  // Step 7 for each certified layout, then once more for the one kept.
-  CHECK(count(compared, "sd_optimizer") >= 2);
+  const Result first = solve(e.data.V, e.data.F, scattered, off);
+  const Result compared = solve(e.data.V, e.data.F, scattered, on);
+  require_certified(e, scattered, first);
+  require_certified(e, scattered, compared);
+  const long legs = 1 + Options{}.pull_path_steps + static_cast<long>(std::min<std::size_t>(scattered.size(), 3));
+  CHECK(count(first, "pull") == 1);
+  CHECK(count(compared, "pull") == legs);
+  std::vector<double> optimized;
+  for (const StageStats& s : compared.stages)
+    if (s.stage == "sd_optimizer") optimized.push_back(s.energy_after);
+  REQUIRE(optimized.size() == 3);
+  CHECK(compared.energy == Approx(*std::min_element(optimized.begin(), optimized.end())).epsilon(1e-12));
+  // The first certified layout's step 7 is the one a run without the comparison makes.
+  REQUIRE(first.stages.back().stage == "sd_optimizer");
+  CHECK(optimized.front() == first.stages.back().energy_after);
+  CHECK(compared.energy <= first.energy * (1 + 1e-12));
   // The comparison's attempts are numbered on from the certified one, within the announced count.
   REQUIRE(!calls.empty());
   for (std::size_t i = 1; i < calls.size(); ++i)
     CHECK((calls[i].attempt == calls[i - 1].attempt || calls[i].attempt == calls[i - 1].attempt + 1));
   CHECK(calls.back().stage == "sd_optimizer");
   CHECK(calls.back().attempt <= calls.back().attempts);
-
+  // The two compared pulls run side by side: the same run on one thread and on several.
   on.progress = nullptr;
-  for (const int threads : {1, 2}) {
+  for (const int threads : {1, 2, 4}) {
     INFO(threads << " thread(s)");
     on.threads = threads;
-    require_same_run(solve(e.data.V, e.data.F, swapped, on), compared);
+    require_same_run(solve(e.data.V, e.data.F, scattered, on), compared);
   }
+  // Below the bar (the default, 10 times the fitted P0's energy), no comparison.
+  on.compare_routes_above = Options{}.compare_routes_above;
+  CHECK(count(solve(e.data.V, e.data.F, scattered, on), "pull") == 1);
   for (const double bad : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
     on.compare_routes_above = bad;
-    CHECK_THROWS_WITH(solve(e.data.V, e.data.F, swapped, on), Catch::Contains("Options::compare_routes_above"));
+    CHECK_THROWS_WITH(solve(e.data.V, e.data.F, scattered, on), Catch::Contains("Options::compare_routes_above"));
   }
 }
 

@@ -99,10 +99,11 @@ struct Options {
                             // against 85, L3 34 against 91). Which folds a case keeps is chaotic
                             // in the path: of the 260 benchmark cases up to 5k vertices, Newton
                             // alone lost 6 that Hybrid certifies and gained 1; both, 1 gained
-  double compare_routes_above = 10;  // when an attempt certifies a layout whose SD energy is above
-                            // this many times the fitted P0's, the first pull of each later route
-                            // (same step rule) runs too and the lowest-energy certified layout is
-                            // kept; 0 = never (solve.cpp, compare_routes, says why)
+  double compare_routes_above = 10;  // when an attempt certifies a layout whose SD energy after
+                            // step 7 is above this many times the fitted P0's, the first pull of
+                            // each later route (same step rule) runs too and the certified layout
+                            // of lowest energy after step 7 is kept; 0 = never (solve.cpp,
+                            // optimize_and_compare, says why)
   std::vector<int> restart_inits = {0, -1};  // when every attempt above fails: all of steps 2–5'
                             // again from a P0 made with each of these InitOptions::scaf_iterations
                             // in turn (0 = Tutte only, -1 = SCAF to convergence); empty = none.

@@ -341,7 +341,7 @@ int cmd_solve(int argc, char** argv) {
       last_stage = p.stage;
       std::fprintf(stderr, "[%6.1fs] %-15s %3.0f%%", elapsed, p.stage.c_str(), 100 * p.fraction);
       if (p.attempt > 1) {
-        if (p.stage == "sd_optimizer") std::fprintf(stderr, "   certified by attempt %d", p.attempt);
+        if (p.stage == "sd_optimizer") std::fprintf(stderr, "   after attempt %d", p.attempt);
         else std::fprintf(stderr, "   attempt %d of at most %d", p.attempt, p.attempts);
       }
       std::fputc('\n', stderr);
