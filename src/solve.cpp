@@ -343,6 +343,14 @@ struct Pipeline {
     double step_seconds = 0;  // StageControl::step_seconds as the attempt left it
   };
 
+  // Takes an attempt's stages and remesh rounds into this pipeline's, in attempt order; returns
+  // the StageControl::step_seconds it left.
+  double absorb(Outcome& out) {
+    for (StageStats& stage : out.stages) record(std::move(stage));
+    result.remesh_rounds += out.remesh_rounds;
+    return out.step_seconds;
+  }
+
   // Steps 2–5' from the unconstrained layout P0, and step 7 once certified. Returns the flips
   // left; `best` and `fewest` follow the attempt with the fewest flips so far, across calls (on 0,
   // best is the certified layout after step 7).
@@ -434,9 +442,7 @@ struct Pipeline {
     int flips = 0, last = 0;
     double step_seconds = control.step_seconds;
     run_in_order(static_cast<int>(attempts.size()), run_one, [&](int i, Outcome& out) {
-      for (StageStats& stage : out.stages) record(std::move(stage));
-      result.remesh_rounds += out.remesh_rounds;
-      step_seconds = out.step_seconds;
+      step_seconds = absorb(out);
       last = i;
       flips = out.flips;
       if (flips < fewest) fewest = flips, best = std::move(out.P);
@@ -498,12 +504,10 @@ struct Pipeline {
           return out;
         },
         [&](int k, Outcome& out) {
-          for (const StageStats& stage : out.stages) record(StageStats(stage));
-          result.remesh_rounds += out.remesh_rounds;
-          step_seconds = out.step_seconds;
-          taken = k;
           if (out.flips == 0 && out.stages.back().energy_after < step7.energy_after)
             step7 = out.stages.back(), best = std::move(out.P);
+          step_seconds = absorb(out);
+          taken = k;
           return true;
         });
     attempt = numbered + taken;  // the last one made (one the deadline kept from starting is not)
