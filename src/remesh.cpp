@@ -44,9 +44,6 @@ double signed_area(const Point& a, const Point& b, const Point& c) {
   return 0.5 * ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]));
 }
 
-// Triangles of S with non-positive signed area (exact) in the union layout X; a corner that is not
-// finite makes its triangle count too (and keeps it away from the exact predicate).
-
 // How bad a set of triangles is. An operation must not make a fold-free neighbourhood folded,
 // nor increase the inverted area of one already folded (counting folded triangles instead would
 // block most moves that untangle a fold), nor add nearly degenerate triangles.

@@ -321,8 +321,8 @@ struct Pipeline {
                                        options.max_remesh_rounds);
   }
 
-  // A route's waypoints, made by the first of its pulls to run (a PullPath solves a dense system
-  // per waypoint in the number of constrained vertices: not worth making before the jump fails).
+  // A route's waypoints, made by the first of its pulls to run: the jump never needs them, and
+  // a PullPath solves a sparse system per waypoint.
   struct Goals {
     Route route;
     std::once_flag made;
@@ -460,7 +460,8 @@ struct Pipeline {
   // than another route's (lion-head-patch2.perturb.1, SD energy after step 7: straight 967,
   // farthest first 17.7, turning 24.2). So step 7 runs here, on the certified layout; when its
   // energy is still above Options::compare_routes_above times the fitted P0's, the first pull of
-  // each later route, with the certifying attempt's step rule, runs too, each layout it certifies
+  // each later route, with the certifying attempt's step rule (a certified jump has none: then
+  // the first of Options::pull_methods), runs too, each layout it certifies
   // goes through step 7, and the lowest energy is kept (a tie keeps the earlier). Short of a
   // time limit the result is never more distorted than without the comparison, whose step 7 is
   // the first one here. The gate is on the energy after step 7: before it, a jump's layout is
@@ -552,7 +553,8 @@ struct Pipeline {
         std::optional<StageControl> worker_control;
         {
           const std::lock_guard<std::mutex> lock(mutex);
-          // The jump always runs; a pull only before the deadline.
+          // The first attempt always runs (the jump; in a comparison, whose caller checked the
+          // deadline, the first compared pull); the others only before the deadline.
           if (stop || next == count || (next > 0 && control.expired())) {
             stop = true;
             changed.notify_all();

@@ -27,9 +27,8 @@
 //   (b) global: X = argmin Σ_f a_f |J_f(X) - P_f|²_F over the free vertices. The matrix (a
 //       weighted Laplacian, the same for u and v) never changes: it is factored once.
 // Each iteration costs O(m) plus two triangular solves with the cached factor. Counting is exact:
-// per iteration, a floating-point orientation filter with Shewchuk's error bound decides each face
-// and verify() (exact predicates) is called only when the filter cannot; flips_before and
-// flips_after come from verify() itself.
+// every iteration counts with count_nonpositive_triangles (CGAL's exact orientation predicate,
+// verify.hpp); flips_before and flips_after come from verify() itself.
 //
 // When projection stalls with flips left, two polishes follow, each keeping the best layout it
 // sees (the count never rises): untangle_locally moves free vertices near non-positive faces, one

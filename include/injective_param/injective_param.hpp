@@ -15,7 +15,9 @@
 // from there: harder each time, then farthest first, then along turning paths (pull_path.hpp),
 // each of these with the step rules of Options::pull_methods in turn; if all of that fails, it
 // starts over from P0s made by other inits (Options::restart_inits). The jump and the pulls from
-// one P0 run Options::threads at a time, and the first in their order to certify wins.
+// one P0 run Options::threads at a time, and the first in their order to certify wins, unless its
+// layout is still far more distorted than P0 after step 7: then the first pull of each later route
+// runs too and the least distorted certified layout is kept (Options::compare_routes_above).
 // Result::success is true only when verify() certifies the final layout: globally injective
 // (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
@@ -101,7 +103,8 @@ struct Options {
                             // alone lost 6 that Hybrid certifies and gained 1; both, 1 gained
   double compare_routes_above = 10;  // when an attempt certifies a layout whose SD energy after
                             // step 7 is above this many times the fitted P0's, the first pull of
-                            // each later route (same step rule) runs too and the certified layout
+                            // each later route (same step rule; after a certified jump, the first
+                            // of pull_methods) runs too and the certified layout
                             // of lowest energy after step 7 is kept; 0 = never (solve.cpp,
                             // optimize_and_compare, says why)
   std::vector<int> restart_inits = {0, -1};  // when every attempt above fails: all of steps 2–5'
@@ -117,8 +120,8 @@ struct Options {
                                // a budget beyond the clock's range (centuries) = none; < 0 is an InputError.
                                // The Tutte embedding is always computed (288k vertices: 7 s)
   int threads = 0;  // the jump and the pulls from one P0 run this many at a time, in their order,
-                    // each on its own thread; the first to certify wins as if they had run one by
-                    // one, so the bits do not depend on it (only a time limit can tell). 0 = one
+                    // each on its own thread; the outcome is the one of running them one by one,
+                    // so the bits do not depend on it (only a time limit can tell). 0 = one
                     // per core, at most 4; 1 = on the calling thread alone. Each running attempt
                     // holds its own copy of the layout and its linear systems (memory grows with
                     // it). With OpenBLAS's serial build, which is not safe to call from two
@@ -129,7 +132,8 @@ struct Options {
                     // memory bandwidth until it is cancelled), peak RSS a median 13% more (at
                     // most 2.4×)
   std::function<void(const Progress&)> progress;  // called one call at a time, from the calling
-                    // thread or, with threads > 1, from one of solve()'s own; an exception it
+                    // thread or, when attempts run on several threads (threads != 1 on a machine
+                    // with several cores), from one of solve()'s own; an exception it
                     // throws stops the solve and leaves solve() as it was thrown (a way to cancel)
 };
 

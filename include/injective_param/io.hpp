@@ -4,7 +4,8 @@
 //                            Coordinates are parsed as double (locale-independent); vertex i is
 //                            the i-th vertex of the file, unreferenced ones included. Polygons
 //                            with more than three corners are fan-triangulated around their first
-//                            corner (a warning says how many). NaN/inf coordinates, face indices
+//                            corner or, when that fan has a flat triangle, around the first corner
+//                            whose fan folds nothing (a warning says how many). NaN/inf coordinates, face indices
 //                            out of range, faces with < 3 corners or a repeated corner are errors.
 //                            OBJ: v/vt/f with a, a/t, a/t/n, a//n and negative indices; vn, g, o,
 //                            s, l, usemtl, mtllib ignored, other keywords ignored with a warning.

@@ -4,7 +4,8 @@
 //                        statistics (time, iterations, flips before/after, energy history).
 //   write_svg(path, F, UV, constraints, opts)   a picture of the layout: faces, boundary,
 //                        constrained vertices and their targets (joined by a line when they
-//                        differ), flipped or degenerate faces filled red (exact test).
+//                        differ), faces filled red where their floating-point signed area
+//                        is <= 0 (the caption gives the exact certificate's counts).
 // write_svg throws InputError when the file cannot be written (write the JSON with io.hpp's
 // write_text_file).
 #pragma once
@@ -19,7 +20,7 @@ std::string to_json(const Result& result);
 
 struct SvgOptions {
   int size = 1024;  // width of the picture in pixels; the height follows the layout's aspect
-  bool draw_edges = true;  // mesh edges (off for very large meshes)
+  bool draw_edges = true;  // mesh edges (turn off for very large meshes: the file grows with them)
 };
 
 void write_svg(const std::string& path, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,

@@ -134,8 +134,8 @@ inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixX
 //       fixed   vertex ids that keep their exact bits (constraints); empty = free boundary, in
 //               which case UV is first scaled about its centroid by the optimal uniform factor.
 //       stats   history: mesh energy (symmetric_dirichlet's value) after each iteration;
-//               energy_before/after likewise; flips_before/after: faces of P not certainly
-//               positive; stopped_by_time when control expired.
+//               energy_before/after likewise; flips_before/after: faces of P whose exact signed
+//               area is <= 0; stopped_by_time when control expired.
 //   Each iteration rebuilds a scaffold from the current boundary (build_scaffold with
 //   opts.scaffold), adds the scaffold's SD energy with every scaffold face weighted
 //   λ = opts.scaffold_weight · E_mesh / |S| (rest shape = the scaffold face as built), takes a

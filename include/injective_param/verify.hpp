@@ -60,7 +60,8 @@ struct Certificate {
 
   bool success() const { return injective && constraints_satisfied; }
   // One line, e.g. "injective; 0 flipped, 0 degenerate, 0 boundary intersections; max constraint
-  // residual 0 (relative 0); SD energy 4.0123".
+  // residual 0 at vertex 17 (relative 0); SD energy 4.0123"; the first bad face and the first
+  // crossing pair of boundary edges are named ("first: face 12").
   std::string summary() const;
 };
 

@@ -55,7 +55,8 @@ const char* kMainHelp =
     "\n"
     "Run 'injective-param <command> --help' (or 'injective-param help <command>') for a command's\n"
     "options.\n"
-    "Exit codes: 0 success, 1 bad input (or out of memory), 2 layout not certified, 3 internal error.\n"
+    "Exit codes: 0 success, 1 bad input or usage (or out of memory), 2 layout not certified,\n"
+    "3 internal error.\n"
     "'injective-param --version' prints the version.\n";
 
 const char* kSolveHelp =
@@ -84,7 +85,7 @@ const char* kSolveHelp =
     "  --sd-iterations N      at most N iterations of that descent (default 1000; 0 = none)\n"
     "  --threads N            attempts at the targets run N at a time (default 0: one per\n"
     "                         core, at most 4); the layout is the same for every N\n"
-    "  --quiet                no progress and no summary\n";
+    "  -q, --quiet            no progress and no summary\n";
 
 const char* kInfoHelp =
     "usage: injective-param info MESH\n"

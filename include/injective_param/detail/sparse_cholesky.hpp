@@ -1,5 +1,6 @@
 // injective_param/detail/sparse_cholesky.hpp — the library's one sparse Cholesky solver (CHOLMOD).
-// Internal: used by the Tutte solve (init.hpp), flip removal's global step (flip_removal.hpp) and
+// Internal: used by the uniform-weight Tutte solve (init.hpp; mean-value weights are not
+// symmetric: SparseLU), flip removal's global step (flip_removal.hpp) and
 // the SD optimizer's Newton/SLIM step (sd_optimizer.hpp); not part of the public interface.
 //
 //   SparseCholesky cholesky;
