@@ -64,6 +64,12 @@ def marks(name):
     """The lines that enclose a generated section of a README."""
     return f"<!-- {name}:begin -->", f"<!-- {name}:end -->"
 PUBLISH_DIR = REPO / "bench" / "latest"
+FEASIBLE_PUBLISH_DIR = REPO / "bench" / "latest-feasible"  # the feasible set's: its sections are its own
+
+
+def publish_dir(subset):
+    """Where the published run that a run of `subset` is compared with keeps its files."""
+    return FEASIBLE_PUBLISH_DIR if subset == "feasible" else PUBLISH_DIR
 
 CASE_FIELDS = ["case_id", "set", "smoke", "source", "making", "disk_id", "level", "regime", "replicate", "seed", "detail",
                "vertices", "faces", "constraints"]
@@ -980,10 +986,15 @@ def update_readmes(summary, run_dir):
             [note, "", summary_markdown(summary, plot_prefix=None, failures_limit=40)]), "feasible")
         lines = headline(summary)
         success, failures = lines[0], lines[-1]
+        comparison = comparison_line(summary)
         replace_between_markers(REPO / "README.md", "\n".join(
             [note, "", f"Subset `feasible`, {summary['overall']['cases']} cases. " + provenance(summary), "",
-             success, failures]), "feasible")
-        log("updated the feasible sections of bench/README.md and README.md")
+             success, failures] + [""] * len(comparison) + comparison), "feasible")
+        FEASIBLE_PUBLISH_DIR.mkdir(exist_ok=True)
+        shutil.copyfile(run_dir / "results.csv", FEASIBLE_PUBLISH_DIR / "latest.csv")
+        shutil.copyfile(run_dir / "summary.json", FEASIBLE_PUBLISH_DIR / "summary.json")
+        log(f"updated the feasible sections of bench/README.md and README.md, and "
+            f"{FEASIBLE_PUBLISH_DIR.relative_to(REPO)}/")
         return
     PUBLISH_DIR.mkdir(exist_ok=True)
     for name in ("summary.md", "summary.json", "time_vs_vertices.svg", "success_by_regime.svg", "scaling.svg"):
@@ -1010,24 +1021,26 @@ def update_readmes(summary, run_dir):
 
 
 def previous_run(run_dir, info, rows):
-    """The published run before this one (bench/latest/), as (rows, provenance), or None: none when
-    it started no earlier than this run (it is this run, or a later one) or shares no case with it.
+    """The published run before this one (publish_dir: bench/latest/, bench/latest-feasible/ for the
+    feasible set), as (rows, provenance), or None: none when it started no earlier than this run
+    (it is this run, or a later one) or shares no case with it.
     Kept in the run directory (previous.csv, previous.json) the first time, so that summarizing the
     run again, after it was published itself, still compares it with the run it followed."""
     kept_csv, kept_info = run_dir / "previous.csv", run_dir / "previous.json"
     if kept_csv.exists():
         with open(kept_csv) as f:
             return list(csv.DictReader(f)), load_json(kept_info) or {}
-    published = load_json(PUBLISH_DIR / "summary.json")
-    if not published or not (PUBLISH_DIR / "latest.csv").exists():
+    published_dir = publish_dir(info.get("subset"))
+    published = load_json(published_dir / "summary.json")
+    if not published or not (published_dir / "latest.csv").exists():
         return None
     if not str(published.get("date") or "") < str(info.get("date") or ""):  # ISO 8601, one time zone
         return None
-    with open(PUBLISH_DIR / "latest.csv") as f:
+    with open(published_dir / "latest.csv") as f:
         published_rows = list(csv.DictReader(f))
     if not {r["case_id"] for r in published_rows} & {r["case_id"] for r in rows}:
         return None
-    shutil.copyfile(PUBLISH_DIR / "latest.csv", kept_csv)
+    shutil.copyfile(published_dir / "latest.csv", kept_csv)
     kept = {k: published.get(k) for k in ("subset", "command", "date", "git_commit")}
     kept_info.write_text(json.dumps(kept, indent=2) + "\n")
     return published_rows, kept
