@@ -451,7 +451,7 @@ struct Pipeline {
     // Written only now: the attempts still running read the control.
     attempt = first + last;
     control.step_seconds = step_seconds;
-    if (flips == 0) optimize_and_compare(attempts, routes, last, P_fitted, best, run_one);
+    if (flips == 0) optimize_and_compare(attempts, last, P_fitted, best, run_one);
     return flips;
   }
 
@@ -460,9 +460,13 @@ struct Pipeline {
   // than another route's (lion-head-patch2.perturb.1, SD energy after step 7: straight 967,
   // farthest first 17.7, turning 24.2). So step 7 runs here, on the certified layout; when its
   // energy is still above Options::compare_routes_above times the fitted P0's, the first pull of
-  // each later route, with the certifying attempt's step rule (a certified jump has none: then
-  // the first of Options::pull_methods), runs too, each layout it certifies
-  // goes through step 7, and the lowest energy is kept (a tie keeps the earlier). Short of a
+  // each route and step rule still to come in attempt order runs too (the certifying pair's own
+  // later strengths aside), each layout it certifies goes through step 7, and the lowest energy
+  // is kept (a tie keeps the earlier). On the ten benchmark cases the gate selects (a575efe):
+  // the first version, the first pull of each later route with the certifying step rule, lowered
+  // 3; these candidates 2 more (patch-21.fold.1 514 -> 76.5, fandisk-patch2.fold.1 96.3 -> 86.5)
+  // for up to 3.4 times the time and at most 9 s more (three_peaks.fold.1 12.6 -> 21.3 s); every
+  // later pull, fandisk-patch2.fold.1 to 60.5 but up to 7 times the time. Short of a
   // time limit the result is never more distorted than without the comparison, whose step 7 is
   // the first one here. The gate is on the energy after step 7: before it, a jump's layout is
   // often tens of times P0's and step 7 brings it down to a few times (scaling L1: 11.3 either
@@ -470,7 +474,7 @@ struct Pipeline {
   // come after the certified one in attempt order: the bits stay those of a run that makes them
   // one by one.
   template <class RunOne>
-  void optimize_and_compare(const std::vector<Attempt>& attempts, const Goals* routes, int won,
+  void optimize_and_compare(const std::vector<Attempt>& attempts, int won,
                             const Eigen::MatrixX2d& P_fitted, Eigen::MatrixX2d& best, RunOne& run_one) {
     const std::vector<int> constrained = constrained_vertices();
     auto optimize = [&](Eigen::MatrixX2d& P, const StageControl& c) {
@@ -482,14 +486,18 @@ struct Pipeline {
     if (options.compare_routes_above <= 0 || control.expired() ||
         !(step7.energy_after > options.compare_routes_above * symmetric_dirichlet(mesh_rest, F, P_fitted)))
       return;
+    // The first pull of every route and step rule still to come, the winner's own pair aside:
+    // its later strengths mostly retrace its path.
     const Attempt& winner = attempts[won];
+    std::vector<std::pair<const Goals*, SdMethod>> tried;
+    if (winner.route) tried.emplace_back(winner.route, winner.method);
     std::vector<int> others;
-    for (const Goals* route = winner.route ? winner.route + 1 : routes; route != routes + 3; ++route)
-      for (std::size_t j = won + 1; j < attempts.size(); ++j)
-        if (attempts[j].route == route && (!winner.route || attempts[j].method == winner.method)) {
-          others.push_back(static_cast<int>(j));
-          break;
-        }
+    for (std::size_t j = won + 1; j < attempts.size(); ++j) {
+      const std::pair<const Goals*, SdMethod> pair{attempts[j].route, attempts[j].method};
+      if (std::find(tried.begin(), tried.end(), pair) != tried.end()) continue;
+      tried.push_back(pair);
+      others.push_back(static_cast<int>(j));
+    }
     if (others.empty()) return;
     const int numbered = ++attempt;  // Progress numbers them on, whatever their place in `attempts`
     int taken = 0;

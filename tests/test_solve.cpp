@@ -396,9 +396,10 @@ TEST_CASE("solve: a distorted success is compared with the other routes' and nev
   auto count = [](const Result& r, const char* stage) {
     return std::count_if(r.stages.begin(), r.stages.end(), [&](const StageStats& s) { return s.stage == stage; });
   };
-  // The saddle's scattered constraints without the untangler: the straight pull certifies. With
-  // the comparison asked for at any energy, farthest first and turning run as well and both
-  // certify; each certified layout goes through step 7, and the least distorted is the result.
+  // The saddle's scattered constraints without the untangler: the straight Newton pull certifies.
+  // With the comparison asked for at any energy, the first pull of every later route and step
+  // rule runs as well: farthest first and turning with Newton's steps, all three with Hybrid's;
+  // each certified layout goes through step 7, and the least distorted is the result.
   const Example e = load("saddle.obj");
   const ConstraintMap scattered = read_constraints(
       std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle_scattered.constraints", static_cast<int>(e.data.V.rows()));
@@ -414,12 +415,13 @@ TEST_CASE("solve: a distorted success is compared with the other routes' and nev
   require_certified(e, scattered, first);
   require_certified(e, scattered, compared);
   const long legs = 1 + Options{}.pull_path_steps + static_cast<long>(std::min<std::size_t>(scattered.size(), 3));
+  REQUIRE(Options{}.pull_methods.size() == 2);
   CHECK(count(first, "pull") == 1);
-  CHECK(count(compared, "pull") == legs);
+  CHECK(count(compared, "pull") == 2 * legs);
   std::vector<double> optimized;
   for (const StageStats& s : compared.stages)
     if (s.stage == "sd_optimizer") optimized.push_back(s.energy_after);
-  REQUIRE(optimized.size() == 3);
+  REQUIRE(optimized.size() == 6);
   CHECK(compared.energy == Approx(*std::min_element(optimized.begin(), optimized.end())).epsilon(1e-12));
   // The first certified layout's step 7 is the one a run without the comparison makes.
   REQUIRE(first.stages.back().stage == "sd_optimizer");

@@ -17,7 +17,8 @@
 // starts over from P0s made by other inits (Options::restart_inits). The jump and the pulls from
 // one P0 run Options::threads at a time, and the first in their order to certify wins, unless its
 // layout is still far more distorted than P0 after step 7: then the first pull of each later route
-// runs too and the least distorted certified layout is kept (Options::compare_routes_above).
+// and step rule runs too and the least distorted certified layout is kept
+// (Options::compare_routes_above).
 // Result::success is true only when verify() certifies the final layout: globally injective
 // (exact predicates) and every constraint met.
 // A failure is a result (success = false, message says what is left), not an exception; bad
@@ -103,8 +104,8 @@ struct Options {
                             // alone lost 6 that Hybrid certifies and gained 1; both, 1 gained
   double compare_routes_above = 10;  // when an attempt certifies a layout whose SD energy after
                             // step 7 is above this many times the fitted P0's, the first pull of
-                            // each later route (same step rule; after a certified jump, the first
-                            // of pull_methods) runs too and the certified layout
+                            // each route and step rule still to come (not the certifying pair's
+                            // later strengths) runs too and the certified layout
                             // of lowest energy after step 7 is kept; 0 = never (solve.cpp,
                             // optimize_and_compare, says why)
   std::vector<int> restart_inits = {0, -1};  // when every attempt above fails: all of steps 2–5'
