@@ -486,8 +486,8 @@ struct Pipeline {
     if (options.compare_routes_above <= 0 || control.expired() ||
         !(step7.energy_after > options.compare_routes_above * symmetric_dirichlet(mesh_rest, F, P_fitted)))
       return;
-    // The first pull of every route and step rule still to come, the winner's own pair aside:
-    // its later strengths mostly retrace its path.
+    // The first pull of every route and step rule still to come, the winner's own pair aside
+    // (its later strengths, and those of the others, lowered no energy more on the benchmark).
     const Attempt& winner = attempts[won];
     std::vector<std::pair<const Goals*, SdMethod>> tried;
     if (winner.route) tried.emplace_back(winner.route, winner.method);
