@@ -433,7 +433,7 @@ TEST_CASE("solve: a distorted success is compared with the other routes' and nev
     CHECK((calls[i].attempt == calls[i - 1].attempt || calls[i].attempt == calls[i - 1].attempt + 1));
   CHECK(calls.back().stage == "sd_optimizer");
   CHECK(calls.back().attempt <= calls.back().attempts);
-  // The two compared pulls run side by side: the same run on one thread and on several.
+  // The five compared pulls run side by side: the same run on one thread and on several.
   on.progress = nullptr;
   for (const int threads : {1, 2, 4}) {
     INFO(threads << " thread(s)");
