@@ -475,6 +475,13 @@ def quantile(values, q):
     return values[low] + (position - low) * (values[high] - values[low])
 
 
+def fold_arrangement_line(s):
+    """The fold regime by arrangement (bench/README.md, regimes): one line, or none without fold cases."""
+    parts = [f"{d} {b['certified']} of {b['cases']} certified"
+             for d, b in (s.get("fold_by_arrangement") or {}).items()]
+    return [f"Fold by arrangement: {', '.join(parts)}.", ""] if parts else []
+
+
 def rate_block(rows):
     n, ok = len(rows), sum(1 for r in rows if r["success"])
     return {"cases": n, "certified": ok, "failed": n - ok, "success_rate": (ok / n) if n else None}
@@ -648,6 +655,10 @@ def summarize(rows, info, previous=None):
     summary["by_regime"] = {g: rate_block([r for r in corpus if r["regime"] == g])
                             for g in make_corpus.REGIMES + make_corpus.FEASIBLE_REGIMES
                             if any(r["regime"] == g for r in corpus)}
+    # fold's two arrangements ask very different things (a reflection against a trade of places).
+    summary["fold_by_arrangement"] = {d: rate_block([r for r in corpus if r["regime"] == "fold" and r["detail"] == d])
+                                      for d in ("mirror", "swap")
+                                      if any(r["regime"] == "fold" and r["detail"] == d for r in corpus)}
     summary["by_making"] = {g: rate_block([r for r in corpus if r["making"] == g]) for g in ("as_is", "patch", "cut")
                             if any(r["making"] == g for r in corpus)}
     summary["failure_kinds"] = {}
@@ -865,6 +876,7 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
                          "—" if s["energy_ratio_median_by_regime"].get(g) is None
                          else f"{s['energy_ratio_median_by_regime'][g]:.3g}"]
                         for g, b in s["by_regime"].items()]) + [""]
+        lines += fold_arrangement_line(s)
         lines += table(["disk making", "cases", "certified", "success"],
                        [[g, b["cases"], b["certified"], pct(b["success_rate"])] for g, b in s["by_making"].items()]) + [""]
         lines += table(["vertices", "cases", "median solve time", "median wall time", "max solve time", "median peak RSS"],

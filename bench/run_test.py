@@ -95,5 +95,28 @@ class Headline(unittest.TestCase):
         self.assertIn("not measured", missing)
 
 
+class FoldArrangements(unittest.TestCase):
+    def case(self, case_id, regime, detail, success):
+        r = {k: "" for k in run.RESULT_FIELDS}
+        r.update(case_id=case_id, set="corpus", regime=regime, detail=detail, making="patch", success=str(success),
+                 vertices="100", faces="180", constraints="5", solver_seconds="1.0", wall_seconds="1.0",
+                 failure_kind="" if success else "not_certified")
+        return r
+
+    def test_mirrors_and_swaps_are_counted_apart(self):
+        rows = [self.case("a", "fold", "mirror", 1), self.case("b", "fold", "swap", 0), self.case("c", "fold", "swap", 1),
+                self.case("d", "fold", "mirror", 1), self.case("e", "fold", "mirror", 0),
+                self.case("f", "dense", "swap", 0)]  # another regime's detail does not count
+        s = run.summarize(rows, {})
+        self.assertEqual({d: (b["certified"], b["cases"]) for d, b in s["fold_by_arrangement"].items()},
+                         {"mirror": (2, 3), "swap": (1, 2)})
+        self.assertEqual(run.fold_arrangement_line(s)[0],
+                         "Fold by arrangement: mirror 2 of 3 certified, swap 1 of 2 certified.")
+
+    def test_no_fold_case_means_no_line(self):
+        s = run.summarize([self.case("a", "dense", "-", 1)], {})
+        self.assertEqual(run.fold_arrangement_line(s), [])
+
+
 if __name__ == "__main__":
     unittest.main()
