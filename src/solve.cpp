@@ -295,7 +295,12 @@ struct Pipeline {
   // Only the constrained vertices are pulled. Pulling every vertex as well, toward P plus the
   // biharmonic extension of the displacements (weight 0.1–10 times a constrained vertex's, spread
   // over all), stalls the straight pulls on that extension's folds, and only later routes certify:
-  // scaling L2 20–24 s against 2.3, L3 200–290 s against 15.
+  // scaling L2 20–24 s against 2.3, L3 200–290 s against 15. Nor does dragging each constrained
+  // vertex's 2- or 5-ring along (targets at their current offsets) shorten the pull: scaling L4,
+  // 36 and 54 iterations against 36. What cuts its steps short is one to five interior triangles 1–7
+  // rings from a pulled vertex (L3), and neither starting the line search at 0.95 of the flip-free
+  // bound instead of 0.8 (L4: 37 iterations) nor damping the step per vertex near them (hundreds of
+  // new flips) gives longer steps.
   int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, SdMethod method,
                      double strength, const std::vector<ConstraintMap>& goals, Eigen::MatrixX2d& W, Scaffold& S,
                      Eigen::MatrixXi& union_F, RestShape& rest) {
