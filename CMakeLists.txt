@@ -42,7 +42,15 @@ target_compile_features(injective_param PUBLIC cxx_std_17)
 target_include_directories(injective_param PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_definitions(injective_param PUBLIC _USE_MATH_DEFINES)
+# Eigen picks its heap allocator and the alignment of its types from the flags a file is compiled
+# with (-mavx2, -march=native, -fsanitize=address), and the library's matrices are freed by the
+# caller's code (Result::uv) and the other way round: a program built with other flags than the
+# library freed memory with the wrong allocator (a crash in ~Result). So both sides use Eigen's
+# own aligned allocator, whose free() works whatever alignment the allocating side asked for
+# (plain malloc cannot give the 32 or 64 bytes AVX code expects of it), and the same 16-byte
+# alignment of fixed-size types, so that structures holding them have one layout.
+target_compile_definitions(injective_param PUBLIC _USE_MATH_DEFINES EIGEN_MAX_ALIGN_BYTES=16
+  EIGEN_MALLOC_ALREADY_ALIGNED=0)
 # CGAL and CHOLMOD stay out of the public headers; they are link-only dependencies of the static
 # library (exported as $<LINK_ONLY:...>: consumers link them, never compile against them).
 target_link_libraries(injective_param

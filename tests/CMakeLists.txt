@@ -38,6 +38,7 @@ add_test(NAME consumer_project_builds_against_install
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/consumer
     -DMESH=${PROJECT_SOURCE_DIR}/examples/data/saddle.obj
+    -DCONSTRAINTS=${PROJECT_SOURCE_DIR}/examples/data/saddle.constraints
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer_test.cmake)
 
 if(INJECTIVE_PARAM_BUILD_CLI)
