@@ -62,11 +62,13 @@ struct Box {
 void validate_options(const ScaffoldOptions& options, const std::string& name) {
   // Bounds far beyond any useful value, short of what breaks: a box a hair larger than the layout
   // leaves no margin to rounding, one 1e300 times it has an infinite area, and 2^30 samples a side
-  // overflow the point count.
+  // overflow the point count. 10000 samples a side (the paper's 15 is plenty) keep the first
+  // factorization of P ∪ S, which no deadline interrupts, short: with 100000, a 10×10 grid's
+  // flip removal spent 6.8 s before its first iteration, under a 2 s time limit.
   require_option(options.box_scale >= 1.001 && options.box_scale <= 1e6, name + ".box_scale",
                  "must be in [1.001, 1e6]", options.box_scale);
-  require_option(options.samples_per_side >= 2 && options.samples_per_side <= 100000, name + ".samples_per_side",
-                 "must be in [2, 100000]", options.samples_per_side);
+  require_option(options.samples_per_side >= 2 && options.samples_per_side <= 10000, name + ".samples_per_side",
+                 "must be in [2, 10000]", options.samples_per_side);
   require_option(options.rho > 0.0, name + ".rho", "must be > 0 (infinity = no refinement)", options.rho);
 }
 

@@ -565,13 +565,22 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, clockwise), Catch::Contains("face 0") && Catch::Contains("clockwise"));
   const ConstraintMap out_of_range{{static_cast<int>(e.data.V.rows()), {0, 0}}};
   REQUIRE_THROWS_AS(solve(e.data.V, e.data.F, out_of_range), InputError);
-  Eigen::VectorXi b(2);
-  b << 3, 3;
-  Eigen::MatrixX2d bc(2, 2);
-  bc << 0, 0, 1, 1;
-  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, b, bc), Catch::Contains("vertex 3"));
-  bc << std::nan(""), 0, std::nan(""), 0;  // NaN targets are not "two different targets"
+  Eigen::VectorXi b(3);
+  b << 3, 7, 3;
+  Eigen::MatrixX2d bc(3, 2);
+  bc << 0, 0, 0.5, 0.5, 1, 1;
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, b, bc),
+                      Catch::Contains("vertex 3 is constrained twice, to different targets: rows 0 and 2 of b and bc"));
+  bc << std::nan(""), 0, 0.5, 0.5, std::nan(""), 0;  // NaN targets are not "two different targets"
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, b, bc), Catch::Contains("row 0 of bc (the target of vertex 3) is not finite"));
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, b, Eigen::MatrixX2d(2, 2)),
+                      Catch::Contains("b has 3 entries but bc has 2 rows"));
+  // The same target twice is one constraint.
+  bc << 0, 0, 0.5, 0.5, 0, 0;
+  const Result repeated = solve(e.data.V, e.data.F, b, bc);
+  const Result once = solve(e.data.V, e.data.F, ConstraintMap{{3, {0, 0}}, {7, {0.5, 0.5}}});
+  CHECK(repeated.success);
+  CHECK(repeated.uv == once.uv);
   // Options whose size alone would exhaust time or memory before any deadline is looked at.
   const ConstraintMap one{{0, {0, 0}}};
   Options huge;
@@ -582,7 +591,7 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("box_scale must be in [1.001, 1e6]"));
   huge = Options{};
   huge.scaffold.samples_per_side = 1 << 30;
-  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("samples_per_side must be in [2, 100000]"));
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("samples_per_side must be in [2, 10000]"));
 
   // Every option is checked up front and named as written, also those of stages this input would
   // not reach (one constraint: no flip removal, no remeshing).

@@ -5,7 +5,10 @@
 //                    texcoords hold result.uv.
 //       constraints  vertex index -> target (u, v); met exactly (bit for bit) on success.
 //   result = solve(V, F, b, bc, options)      libigl-style: V n×3, F m×3, b k constrained vertex
-//                    ids, bc k×2 targets (row j for vertex b(j)).
+//                    ids, bc k×2 targets (row j for vertex b(j)); a vertex may repeat with the
+//                    same target. bc is an Eigen::MatrixX2d: a MatrixXd of another width
+//                    converted to it in the caller is Eigen's assertion (or, with NDEBUG,
+//                    undefined behaviour) before solve() can check it.
 //
 // The pipeline (the table in README.md): 1 init (Tutte + SCAF), 2 similarity_fit, 3 scaffold, 4 move the
 // constrained vertices onto their targets, 5 flip_removal on P ∪ S, 6 remesh the scaffold and
@@ -123,9 +126,9 @@ struct Options {
   int threads = 0;  // the jump and the pulls from one P0 run this many at a time, in their order,
                     // each on its own thread; the outcome is the one of running them one by one,
                     // so the bits do not depend on it (only a time limit can tell). 0 = one
-                    // per core, at most 4; 1 = on the calling thread alone. Each running attempt
-                    // holds its own copy of the layout and its linear systems (memory grows with
-                    // it). With OpenBLAS's serial build, which is not safe to call from two
+                    // per core, at most 4; 1 = on the calling thread alone; up to 256. Each
+                    // running attempt holds its own copy of the layout and its linear systems
+                    // (memory grows with it). With OpenBLAS's serial build, which is not safe to call from two
                     // threads at once, always 1. Two threads against one, in the benchmark runs
                     // of 2026-12-18 and -19 (machines of the same kind): the 108 cases certified
                     // in both that needed pulls took a median 1.36× less time (up to 2.6×), the

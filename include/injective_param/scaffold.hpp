@@ -31,7 +31,7 @@
 // or touching edges, a vertex on another edge, two vertices at one position, a vertex repeated,
 // fewer than 3 vertices), when it is clockwise (P reflected), for an id out of range or a
 // non-finite UV / contain point, a box whose area overflows double, and for options out of range
-// (box_scale outside [1.001, 1e6], samples_per_side outside [2, 100000], rho <= 0).
+// (box_scale outside [1.001, 1e6], samples_per_side outside [2, 10000], rho <= 0).
 #pragma once
 
 #include <Eigen/Core>
