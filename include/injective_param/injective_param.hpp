@@ -124,17 +124,16 @@ struct Options {
                                // a budget beyond the clock's range (centuries) = none; < 0 is an InputError.
                                // The Tutte embedding is always computed (288k vertices: 7 s)
   int threads = 0;  // the jump and the pulls from one P0 run this many at a time, in their order,
-                    // each on its own thread; the outcome is the one of running them one by one,
-                    // so the bits do not depend on it (only a time limit can tell). 0 = one
-                    // per core, at most 4; 1 = on the calling thread alone; up to 256. Each
-                    // running attempt holds its own copy of the layout and its linear systems
-                    // (memory grows with it). With OpenBLAS's serial build, which is not safe to call from two
-                    // threads at once, always 1. Two threads against one, in the benchmark runs
-                    // of 2026-12-18 and -19 (machines of the same kind): the 108 cases certified
-                    // in both that needed pulls took a median 1.36× less time (up to 2.6×), the
-                    // 220 the jump certifies 7% more (the first pull competes with the jump for
-                    // memory bandwidth until it is cancelled), peak RSS a median 13% more (at
-                    // most 2.4×)
+                    // each on its own thread; the outcome is the one of running them one by one, so
+                    // the bits do not depend on it (only a time limit can tell). 0 = one per core,
+                    // at most 4; 1 = on the calling thread alone; up to 256. Each running attempt
+                    // holds its own copy of the layout and its linear systems (memory grows with
+                    // it). With OpenBLAS's serial build, which is not safe to call from two threads
+                    // at once, always 1. Two threads against one, in the benchmark runs of
+                    // 2026-12-18 and -19 (machines of the same kind): the 108 cases certified in
+                    // both that needed pulls took a median 1.36× less time (up to 2.6×), the 220
+                    // the jump certifies 7% more (the first pull competes with the jump for memory
+                    // bandwidth until it is cancelled), peak RSS a median 13% more (at most 2.4×)
   std::function<void(const Progress&)> progress;  // called one call at a time, from the calling
                     // thread or, when attempts run on several threads (threads != 1 on a machine
                     // with several cores), from one of solve()'s own; an exception it
