@@ -461,6 +461,10 @@ class ObjReader {
 
   void parse_line(const std::vector<std::string_view>& tokens, const Location& where) {
     const std::string_view keyword = tokens[0];
+    // A trailing backslash joins the next line to this one in the OBJ specification; few
+    // writers use it, and reading it would cost every line a look ahead.
+    if ((keyword == "v" || keyword == "vt" || keyword == "f") && tokens.back().back() == '\\')
+      fail(where, "a line ending in '\\' (continued on the next line) is not supported: join the lines");
     if (keyword == "v") parse_vertex(tokens, where);
     else if (keyword == "vt") parse_texcoord(tokens, where);
     else if (keyword == "f") parse_face(tokens, where);
@@ -687,6 +691,8 @@ class OffReader {
                               " vertex line(s) with more than 3 values, though the header 'OFF' declares no colour, "
                               "normal or texture coordinate; only the first 3 are read (first: line " +
                               std::to_string(first_long_vertex_line_) + ")");
+    if (long_face_lines_ > 0)
+      data.warnings.push_back(path_ + ": " + long_face_text() + "; only the corners are read");
     if (next_content_line(lines))
       data.warnings.push_back(at_line(path_, lines.line_number()).str() + ": content after the last face ignored");
     return data;
@@ -705,7 +711,16 @@ class OffReader {
 
   [[noreturn]] void truncated(const LineReader& lines, int found, int expected, const char* what) const {
     fail(path_, "expected " + std::to_string(expected) + " " + what + ", found " + std::to_string(found) +
-                    ": file ends at line " + std::to_string(lines.line_number()));
+                    ": file ends at line " + std::to_string(lines.line_number()) +
+                    (long_face_lines_ > 0 ? "; " + long_face_text() : ""));
+  }
+
+  // The face lines whose values after the corners are no colour, as a message.
+  std::string long_face_text() const {
+    return std::to_string(long_face_lines_) + " face line(s) with values after the corners that are no colour "
+           "(1, 3 or 4 values) or look like another face, though OFF has one face per line (first: line " +
+           std::to_string(first_long_face_line_) + ", " + std::to_string(first_long_face_extra_) +
+           " values after the corners)";
   }
 
   // The keyword is optional, and the counts may follow it on the same line.
@@ -761,6 +776,17 @@ class OffReader {
       corners.push_back(static_cast<int>(index));
     }
     check_distinct_corners(corners, where, 0);
+    // Values after the corners are a colour (1, 3 or 4 of them) or nothing. Integers that count
+    // themselves, like `3 0 2 3`, are more likely a second face on the line than an RGBA.
+    const long long extra = static_cast<long long>(tokens_.size()) - 1 - k;
+    bool another_face = extra >= 4;
+    long long value = 0;
+    for (long long j = extra - 1; another_face && j >= 0; --j)  // ends with value = the first one
+      another_face = parse_number(tokens_[k + 1 + j], value) == ParseStatus::Ok;
+    another_face = another_face && value == extra - 1;
+    const bool colour = extra == 1 || extra == 3 || extra == 4;
+    if (extra != 0 && (!colour || another_face) && long_face_lines_++ == 0)
+      first_long_face_line_ = where.line, first_long_face_extra_ = extra;
   }
 
   const std::string& path_;
@@ -768,6 +794,8 @@ class OffReader {
   int num_faces_ = 0;
   bool plain_vertices_ = false;  // header 'OFF': vertex lines hold x y z only
   int long_vertex_lines_ = 0, first_long_vertex_line_ = 0;
+  int long_face_lines_ = 0, first_long_face_line_ = 0;
+  long long first_long_face_extra_ = 0;
   std::vector<std::string_view> tokens_;
 };
 

@@ -601,6 +601,13 @@ TEST_CASE("OBJ parse errors name the line", "[io]") {
     const std::string path = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 x3\n");
     REQUIRE_THROWS_WITH(read_mesh(path), Contains(path + ":4:") && Contains("'x3' is not an integer"));
   }
+  SECTION("line continuation is named") {
+    const std::string vertex = obj("v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 3\n");
+    REQUIRE_THROWS_WITH(read_mesh(vertex), Contains(vertex + ":2: a line ending in '\\' (continued on the next "
+                                                             "line) is not supported"));
+    const std::string face = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2\\\r\n3\n");
+    REQUIRE_THROWS_WITH(read_mesh(face), Contains(face + ":4: a line ending in '\\'"));
+  }
   SECTION("fewer than 3 corners") {
     const std::string path = obj("v 0 0 0\nv 1 0 0\nf 1 2\n");
     REQUIRE_THROWS_WITH(read_mesh(path), Contains(path + ":3: face has fewer than 3 corners"));
@@ -666,6 +673,25 @@ TEST_CASE("OFF errors", "[io]") {
                                      Contains("(first: line 4)"));
     const std::string coloured = dir.file("c.off", "COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n3 0 1 2\n");
     CHECK(read_mesh(coloured).warnings.empty());
+  }
+  SECTION("face lines with more than a colour after the corners are named, not silently dropped") {
+    const std::string square = "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n";
+    // Two faces on one line: the count is not met, and the message says why.
+    const std::string shared = off(square + "3 0 1 2 3 0 2 3\n");
+    REQUIRE_THROWS_WITH(read_mesh(shared), Contains(shared + ": expected 2 faces, found 1: file ends at line 7; 1 face "
+                                                             "line(s) with values after the corners") &&
+                                               Contains("(first: line 7, 4 values after the corners)"));
+    // Five values are no colour.
+    const std::string five = dir.file("five.off", square + "3 0 1 2 9 9 9 9 9\n3 0 2 3\n");
+    const MeshData data = read_mesh(five);
+    REQUIRE(data.warnings.size() == 1);
+    CHECK_THAT(data.warnings[0], Contains(five + ": 1 face line(s)") && Contains("(first: line 7, 5 values") &&
+                                     Contains("only the corners are read"));
+    CHECK(data.F.rows() == 2);
+    // Colours (RGBA, RGB, a colour-map index) are no warning.
+    const std::string colours = dir.file("colours.off", square + "3 0 1 2 255 0 0 255\n3 0 2 3 0.5 0.5 0.5\n");
+    CHECK(read_mesh(colours).warnings.empty());
+    CHECK(read_mesh(dir.file("index.off", square + "3 0 1 2 7\n3 0 2 3\n")).warnings.empty());
   }
 }
 
