@@ -509,7 +509,13 @@ class ObjReader {
   // Negative indices count back from the elements defined so far (-1 = the last one).
   long long parse_index(std::string_view token, std::string_view corner, long long defined,
                         const char* element, const Location& where) const {
-    const long long index = require_integer(token, where, "face corner index");
+    long long index = 0;
+    const ParseStatus status = parse_number(token, index);
+    if (status != ParseStatus::Ok)
+      fail(where, token.empty() ? "face corner " + in_quotes(corner) + " has an empty " + element + " index"
+                                : std::string(element) + " index " + in_quotes(token) + " in corner " +
+                                      in_quotes(corner) +
+                                      (status == ParseStatus::OutOfRange ? " is too large" : " is not an integer"));
     if (index == 0)
       fail(where, std::string(element) + " index 0 in corner " + in_quotes(corner) +
                       " is invalid (OBJ indices start at 1)");
