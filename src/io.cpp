@@ -246,6 +246,10 @@ std::string read_file(const std::string& path, FileKind kind) {
     fail(path, "too large to read into memory (" + std::to_string(have) + " bytes read)");
   }
   if (std::ferror(file)) fail("cannot read '" + path + "'", std::strerror(errno));
+  // Otherwise the whole file is one line, and the message would be about its second keyword.
+  if (kind == FileKind::text && content.find('\n') == std::string::npos && content.find('\r') != std::string::npos)
+    fail(path, "its lines end in a carriage return alone (classic Mac OS line endings), which is not supported: "
+               "convert them to LF or CR LF");
   return content;
 }
 

@@ -603,6 +603,10 @@ TEST_CASE("OBJ parse errors name the line", "[io]") {
     const std::string empty_normal = obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1/ 2/1/ 3/1/\n");
     REQUIRE_THROWS_WITH(read_mesh(empty_normal), Contains(empty_normal + ":5: face corner '1/1/' has an empty normal index"));
   }
+  SECTION("lines ending in CR alone are named") {
+    const std::string path = obj("v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r");
+    REQUIRE_THROWS_WITH(read_mesh(path), Contains(path + ": its lines end in a carriage return alone"));
+  }
   SECTION("line continuation is named") {
     const std::string vertex = obj("v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 3\n");
     REQUIRE_THROWS_WITH(read_mesh(vertex), Contains(vertex + ":2: a line ending in '\\' (continued on the next "
