@@ -741,7 +741,7 @@ class OffReader {
     if (is_off_keyword(tokens_[0])) {
       first = 1;
       plain_vertices_ = tokens_[0] == "OFF";
-    } else if (tokens_[0].find("OFF") != std::string_view::npos) {
+    } else if (lowercase(std::string(tokens_[0])).find("off") != std::string::npos) {  // 4OFF, nOFF, off
       fail(where, "unsupported OFF variant " + in_quotes(tokens_[0]) + " (supported: 3D ASCII [ST][C][N]OFF)");
     }
     if (first < tokens_.size() && tokens_[first] == "BINARY") fail(where, "binary OFF is not supported");

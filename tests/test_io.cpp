@@ -670,6 +670,8 @@ TEST_CASE("OFF errors", "[io]") {
   SECTION("unsupported variant") {
     const std::string path = off("4OFF\n1 1 0\n");
     REQUIRE_THROWS_WITH(read_mesh(path), Contains(path + ":1: unsupported OFF variant '4OFF'"));
+    const std::string lower = dir.file("lower.off", "off\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+    REQUIRE_THROWS_WITH(read_mesh(lower), Contains(lower + ":1: unsupported OFF variant 'off'"));
   }
   SECTION("values beyond x y z under a plain OFF header are named, not silently dropped") {
     const std::string path = off("OFF\n4 1 0\n0 0 0\n1 0 0 1 0 0\n0 1 0\n1 1 0 7\n3 0 1 2\n");
