@@ -10,7 +10,6 @@
 #include <condition_variable>
 #include <exception>
 #include <limits>
-#include <map>
 #include <mutex>
 #include <optional>
 #include <sstream>
@@ -773,17 +772,18 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::Ve
     throw InputError("b has " + std::to_string(b.size()) + " entries but bc has " + std::to_string(bc.rows()) +
                      " rows (one target per entry of b)");
   ConstraintMap constraints;
-  std::map<int, Eigen::Index> row_of;  // the first row naming each vertex
   for (Eigen::Index j = 0; j < b.size(); ++j) {
     const Eigen::Vector2d target = bc.row(j).transpose();
     if (!target.allFinite())  // before the comparison below, which NaN would fail
       throw InputError("row " + std::to_string(j) + " of bc (the target of vertex " + std::to_string(b(j)) +
                        ") is not finite");
     const auto [it, inserted] = constraints.emplace(b(j), target);
-    if (inserted) row_of.emplace(b(j), j);
-    else if (it->second != target)
+    if (!inserted && it->second != target) {
+      Eigen::Index first = 0;
+      while (b(first) != b(j)) ++first;
       throw InputError("vertex " + std::to_string(b(j)) + " is constrained twice, to different targets: rows " +
-                       std::to_string(row_of.at(b(j))) + " and " + std::to_string(j) + " of b and bc");
+                       std::to_string(first) + " and " + std::to_string(j) + " of b and bc");
+    }
   }
   return solve(V, F, constraints, options);
 }
