@@ -789,11 +789,13 @@ class OffReader {
     // Values after the corners are a colour (1, 3 or 4 of them) or nothing. Integers that count
     // themselves, like `3 0 2 3`, are more likely a second face on the line than an RGBA.
     const long long extra = static_cast<long long>(tokens_.size()) - 1 - k;
-    bool another_face = extra >= 4;
-    long long value = 0;
-    for (long long j = extra - 1; another_face && j >= 0; --j)  // ends with value = the first one
-      another_face = parse_number(tokens_[k + 1 + j], value) == ParseStatus::Ok;
-    another_face = another_face && value == extra - 1;
+    const auto integer = [](std::string_view token) {
+      long long value = 0;
+      return parse_number(token, value) == ParseStatus::Ok;
+    };
+    long long count = 0;
+    const bool another_face = extra >= 4 && std::all_of(tokens_.begin() + k + 1, tokens_.end(), integer) &&
+                              parse_number(tokens_[k + 1], count) == ParseStatus::Ok && count == extra - 1;
     const bool colour = extra == 1 || extra == 3 || extra == 4;
     if (extra != 0 && (!colour || another_face) && long_face_lines_++ == 0)
       first_long_face_line_ = where.line, first_long_face_extra_ = extra;
