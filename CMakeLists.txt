@@ -26,6 +26,7 @@ endif()
 add_library(injective_param STATIC
   src/io.cpp
   src/mesh.cpp
+  src/process_settings.cpp
   src/pull_path.cpp
   src/report.cpp
   src/scaffold.cpp
@@ -63,7 +64,7 @@ target_compile_options(injective_param PRIVATE ${INJECTIVE_PARAM_WARNINGS})
 
 if(INJECTIVE_PARAM_BUILD_CLI)
   add_executable(injective-param src/cli/main.cpp)
-  target_link_libraries(injective-param PRIVATE injective_param ${CMAKE_DL_LIBS})  # dlsym: see main()
+  target_link_libraries(injective-param PRIVATE injective_param)
   target_compile_options(injective-param PRIVATE ${INJECTIVE_PARAM_WARNINGS})
 endif()
 

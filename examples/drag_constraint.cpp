@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
     std::cerr << "usage: drag_constraint MESH\n";
     return 1;
   }
+  ip::apply_process_settings();  // one BLAS thread, malloc kept for large meshes (process_settings.hpp)
   try {
     const ip::MeshData data = ip::read_mesh(argv[1]);
     // Unconstrained layout first, to pick targets inside it.

@@ -10,6 +10,7 @@ int main(int argc, char** argv) {
     std::cerr << "usage: solve_obj MESH CONSTRAINTS OUT.obj\n";
     return 1;
   }
+  ip::apply_process_settings();  // one BLAS thread, malloc kept for large meshes (process_settings.hpp)
   try {
     const ip::MeshData data = ip::read_mesh(argv[1]);
     ip::Mesh mesh = ip::build_mesh(data.V, data.F);

@@ -2,6 +2,7 @@
 // optimizer: solves, reports (never hides) a matrix that is not positive definite, reuses its
 // symbolic analysis while the pattern stays, and gives the same bits on every run.
 #include <injective_param/detail/sparse_cholesky.hpp>
+#include <injective_param/process_settings.hpp>
 
 #include <catch2/catch.hpp>
 
@@ -305,6 +306,20 @@ TEST_CASE("SparseCholesky's supernodal factorization starts no OpenMP thread and
   }
   const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(A.rows(), -1.0, 2.0);
   CHECK((grid_laplacian(60, 1e-2, false) * cholesky.solve(b) - b).norm() <= 1e-10 * b.norm());
+}
+
+TEST_CASE("apply_process_settings runs a threaded OpenBLAS on one thread", "[sparse_cholesky]") {
+  const auto get_threads = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+  const auto set_threads = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+  if (!get_threads || !set_threads) {
+    WARN("the BLAS is not OpenBLAS: nothing to check");
+    return;
+  }
+  set_threads(2);
+  const bool threaded = get_threads() == 2;  // OpenBLAS's serial build has one, whatever it is told
+  injective_param::apply_process_settings();
+  CHECK(get_threads() == 1);
+  if (!threaded) WARN("OpenBLAS's serial build: it had one thread already");
 }
 
 TEST_CASE("SparseCholesky used from two threads at once gives the bits it gives alone", "[sparse_cholesky]") {

@@ -9,6 +9,7 @@ int main(int argc, char** argv) {
     std::cerr << "usage: consumer MESH [CONSTRAINTS]\n";
     return 1;
   }
+  injective_param::apply_process_settings();  // one BLAS thread, malloc kept for large meshes
   try {
     const injective_param::MeshData data = injective_param::read_mesh(argv[1]);
     injective_param::validate_disk_mesh(data.V, data.F);

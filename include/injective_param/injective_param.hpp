@@ -30,8 +30,8 @@
 // stages the input would not reach. Including this header never pulls in CGAL.
 // Same bits whatever the thread count (Options::threads included), provided a threaded OpenBLAS
 // runs on one thread (openblas_set_num_threads(1)): that, and the malloc settings that spare
-// large meshes their page faults, are process-wide, so the program makes them (README,
-// "Library"; the CLI does).
+// large meshes their page faults, are process-wide, so the program makes them:
+// apply_process_settings() (process_settings.hpp) does, as the CLI and the examples call it.
 #pragma once
 
 #include <injective_param/errors.hpp>
@@ -39,6 +39,7 @@
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/mesh.hpp>
+#include <injective_param/process_settings.hpp>
 #include <injective_param/remesh.hpp>
 #include <injective_param/scaffold.hpp>
 #include <injective_param/sd_optimizer.hpp>

@@ -8,7 +8,6 @@
 #include <array>
 #include <chrono>
 #include <cerrno>
-#include <climits>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -21,13 +20,9 @@
 #include <string>
 #include <vector>
 
-#include <dlfcn.h>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#ifdef __GLIBC__
-#include <malloc.h>
-#endif
 
 namespace ip = injective_param;
 namespace fs = std::filesystem;
@@ -488,28 +483,8 @@ int main(int argc, char** argv) {
   // Likewise a file-size limit (ulimit -f): EFBIG and a message, not death by SIGXFSZ with a
   // temporary file left behind.
   std::signal(SIGXFSZ, SIG_IGN);
-  // Every SCAF iteration allocates its Hessian, triplets and Cholesky factor anew, hundreds of MB
-  // on large meshes. glibc gives blocks above 32 MB their own mapping and unmaps them when freed,
-  // so each iteration page-faults its memory in again: at 72k vertices that was a third of the
-  // run (99 s against 71 s, for a peak RSS of 327 against 411 MB). From the heap, and kept there.
-  // One arena for every thread: glibc gives each thread its own, in mappings of at most 64 MB
-  // that it unmaps once empty, whatever the two settings above say. With attempts on two threads
-  // (Options::threads) scaling L4 page-faulted 2.4 million times and took 41 s; with one arena,
-  // 0.17 million and 31 s (33 s with one thread). The small cases, allocating less, lose nothing
-  // measurable to the shared arena's lock (three_peaks.fold.1: 8.5 s against 8.2).
-#ifdef __GLIBC__
-  mallopt(M_MMAP_MAX, 0);
-  mallopt(M_TRIM_THRESHOLD, INT_MAX);
-  mallopt(M_ARENA_MAX, 1);
-#endif
-  // CHOLMOD's supernodal factorization (from 5–10k vertices on) runs on the BLAS. A threaded
-  // OpenBLAS (libopenblas0-pthread, which Debian prefers to the serial one when both are
-  // installed) gives other bits for another thread count: at 72k vertices, 1 and 2 threads gave
-  // two different layouts. One thread, then, whatever OPENBLAS_NUM_THREADS says; with any other
-  // BLAS the symbol is not there and nothing changes.
-  using SetThreads = void (*)(int);
-  if (auto set_threads = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    set_threads(1);
+  // One BLAS thread and malloc settings for large meshes (process_settings.hpp says why).
+  ip::apply_process_settings();
   const std::map<std::string, std::function<int(int, char**)>> commands = {
       {"solve", cmd_solve}, {"info", cmd_info}, {"tutte", cmd_tutte}, {"check", cmd_check}};
   if (argc < 2) {
