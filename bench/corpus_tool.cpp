@@ -25,6 +25,7 @@
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/mesh.hpp>
+#include <injective_param/process_settings.hpp>
 #include <injective_param/verify.hpp>
 
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
@@ -43,6 +44,8 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
+
+#include <dlfcn.h>
 
 namespace ip = injective_param;
 
@@ -645,6 +648,15 @@ int usage() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // The published corpus's references (and so its targets) were drawn with a threaded OpenBLAS at
+  // its default thread count on 2 cores, and CHOLMOD's supernodal factorizations give other bits
+  // with another count (armadillo-patch1's reference: 1 thread and 2 differ). Pinned to 2, so that
+  // the corpus does not depend on the machine's cores; with OpenBLAS's serial build or another
+  // BLAS, the references of disks from 5–10k vertices on may still differ.
+  ip::apply_process_settings();
+  using SetThreads = void (*)(int);
+  if (const auto set_threads = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    set_threads(2);
   const std::vector<std::string> args(argv + 1, argv + argc);
   try {
     constexpr long long int_max = std::numeric_limits<int>::max();

@@ -48,4 +48,13 @@ expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/
 expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.twist.constraints" -o "$TMP/cap.out.obj"
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.out.obj"
 
+# The reference does not depend on the BLAS's thread count the environment asks for: the saddle
+# twice subdivided (21k vertices) is factored supernodally, through the BLAS, where a threaded
+# OpenBLAS on 1 and on 2 threads gives two different layouts.
+"$TOOL" subdivide "$SRC/examples/data/saddle.obj" 2 "$TMP/saddle2.off" >/dev/null || ko "subdivide saddle.obj"
+OPENBLAS_NUM_THREADS=1 "$TOOL" reference "$TMP/saddle2.off" "$TMP/saddle2.ref1.obj" >/dev/null || ko "reference, 1 BLAS thread"
+OPENBLAS_NUM_THREADS=3 "$TOOL" reference "$TMP/saddle2.off" "$TMP/saddle2.ref3.obj" >/dev/null || ko "reference, 3 BLAS threads"
+if cmp -s "$TMP/saddle2.ref1.obj" "$TMP/saddle2.ref3.obj"; then ok "reference independent of OPENBLAS_NUM_THREADS"
+else ko "the reference of the subdivided saddle differs with OPENBLAS_NUM_THREADS=1 and 3"; fi
+
 summary corpus_tool_test
