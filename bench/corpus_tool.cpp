@@ -22,6 +22,7 @@
 // Randomness is a seeded mt19937_64 mapped to doubles by hand, salted by fixed numbers
 // (regime_salt), so a seed draws the same numbers with any standard library; the cases made
 // from them are as portable as the floating-point math (cos, sin, exp, log) is.
+#include <injective_param/detail/sparse_cholesky.hpp>
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
 #include <injective_param/mesh.hpp>
@@ -44,8 +45,6 @@
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <dlfcn.h>
 
 namespace ip = injective_param;
 
@@ -654,9 +653,7 @@ int main(int argc, char** argv) {
   // the corpus does not depend on the machine's cores; with OpenBLAS's serial build or another
   // BLAS, the references of disks from 5–10k vertices on may still differ.
   ip::apply_process_settings();
-  using SetThreads = void (*)(int);
-  if (const auto set_threads = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    set_threads(2);
+  ip::detail::SparseCholesky::use_blas_threads(2);
   const std::vector<std::string> args(argv + 1, argv + argc);
   try {
     constexpr long long int_max = std::numeric_limits<int>::max();

@@ -15,7 +15,7 @@ void apply_process_settings() {
   mallopt(M_TRIM_THRESHOLD, INT_MAX);
   mallopt(M_ARENA_MAX, 1);
 #endif
-  detail::SparseCholesky::use_one_blas_thread();
+  detail::SparseCholesky::use_blas_threads(1);
 }
 
 }  // namespace injective_param

@@ -341,11 +341,11 @@ bool SparseCholesky::concurrent_use_is_safe() {
   return safe;
 }
 
-void SparseCholesky::use_one_blas_thread() {
+void SparseCholesky::use_blas_threads(int count) {
   // Looked up where CHOLMOD finds its BLAS, so that it is the OpenBLAS CHOLMOD calls.
   using SetThreads = void (*)(int);
   if (const auto set_threads = reinterpret_cast<SetThreads>(dlsym(cholmod_scope(), "openblas_set_num_threads")))
-    set_threads(1);
+    set_threads(count);
 }
 
 }  // namespace injective_param::detail

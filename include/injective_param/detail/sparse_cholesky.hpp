@@ -26,9 +26,10 @@
 //                          each with its own SparseCholesky: false with OpenBLAS's serial build,
 //                          whose buffers are shared (orderings are made one at a time whatever the
 //                          BLAS: METIS's random generator is process-wide).
-//   SparseCholesky::use_one_blas_thread()   a threaded OpenBLAS, the one CHOLMOD calls, runs on
-//                          one thread from now on, for the whole process (apply_process_settings,
-//                          process_settings.hpp, says why); any other BLAS is left alone.
+//   SparseCholesky::use_blas_threads(count)   a threaded OpenBLAS, the one CHOLMOD calls, runs on
+//                          `count` threads from now on, for the whole process (one:
+//                          apply_process_settings, process_settings.hpp, says why); any other BLAS
+//                          is left alone.
 //   perm = SparseCholesky::nested_dissection(P)   a fill-reducing elimination order for the
 //                          symmetric pattern P (lower triangle read): CHOLMOD's nested dissection
 //                          (METIS bisection, constrained minimum degree on the parts). Costs a few
@@ -62,7 +63,7 @@
 // (no BLAS, no OpenMP): their bits depend neither on the thread count nor on the BLAS installed. A
 // supernodal factor's bits depend on the BLAS library, on the CPU (OpenBLAS picks its kernels at
 // run time), and on the BLAS's thread count if it is a threaded build (scripts/install-deps.sh
-// installs OpenBLAS's pthread build; use_one_blas_thread(), which apply_process_settings() calls,
+// installs OpenBLAS's pthread build; use_blas_threads(1), which apply_process_settings() calls,
 // sets it to one thread). CHOLMOD's own OpenMP loops (the supernodal factorization's only; they
 // write each entry once, so their bits never depended on the thread count) run on one thread: the
 // calling thread's max-active-levels is 0 (every parallel region a team of one) and its
@@ -97,7 +98,7 @@ class SparseCholesky {
   double flops() const;
   static std::vector<int> nested_dissection(const Eigen::SparseMatrix<double>& pattern);
   static bool concurrent_use_is_safe();
-  static void use_one_blas_thread();
+  static void use_blas_threads(int count);
 
  private:
   struct Impl;
