@@ -112,15 +112,23 @@ struct Options {
                             // later strengths) runs too and the certified layout
                             // of lowest energy after step 7 is kept; 0 = never (solve.cpp,
                             // optimize_and_compare, says why)
-  std::vector<int> restart_inits = {0, -1};  // when every attempt above fails: all of steps 2–5'
-                            // again from a P0 made with each of these InitOptions::scaf_iterations
-                            // in turn (0 = Tutte only, -1 = SCAF to convergence); empty = none.
-                            // Which folds a case keeps is chaotic in where it starts: of the 19
-                            // benchmark cases (791bf3a) that finished every attempt uncertified,
-                            // Tutte's P0 certified 2 and the converged one 1. A failure then takes
-                            // up to three times as long. P0s of 1, 3 and 10 SCAF iterations
-                            // certified none of the 15 cases the published run (feb9c62) left
-                            // uncertified after every attempt, so no more are tried
+  std::vector<int> restart_inits = {0, -1, 3, 20};  // when every attempt above fails: all of
+                            // steps 2–5' again from a P0 made with each of these
+                            // InitOptions::scaf_iterations in turn (0 = Tutte only, -1 = SCAF to
+                            // convergence); empty = none. Which folds a case keeps is chaotic in
+                            // where it starts: of the 19 benchmark cases (791bf3a) that finished
+                            // every attempt uncertified, Tutte's P0 certified 2 and the converged
+                            // one 1. A failure then takes up to five times as long as one pass.
+                            // 3 and 20 are more tickets in that lottery, for the rare failures of
+                            // the easy regimes: of 790 perturb cases (fresh seeds on the corpus's
+                            // disks up to 12k vertices), every attempt from the first three P0s
+                            // left 6 uncertified, and P0s of 1, 2, 3, 10, 20 and 50 SCAF
+                            // iterations certified 1, 2, 2, 0, 2 and 0 of them (3 and 20 together
+                            // 3); with these defaults, 460 further fresh cases left 2 to the new
+                            // P0s, and 3 certified 1. Of the 12 corpus cases (dense, fold) that
+                            // finish every attempt uncertified, 20 certified none, nor did 1, 3
+                            // and 10 the 15 of the run feb9c62. Appended last, they change no case
+                            // that the first three P0s certify
   double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 or
                                // a budget beyond the clock's range (centuries) = none; < 0 is an InputError.
                                // The Tutte embedding is always computed (288k vertices: 7 s)
