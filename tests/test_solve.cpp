@@ -366,10 +366,10 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   hybrid.progress = without.progress;
   const Result result = solve(e.data.V, e.data.F, swapped, hybrid);
   require_certified(e, swapped, result);
-  // Announced: (the jump + 3 routes × 3 strengths) from each of the 3 P0s; it stops at the first
-  // certified attempt, and step 7 reports that one.
+  // Announced: (the jump + 3 routes × 3 strengths) from each P0 (the first and restart_inits');
+  // it stops at the first certified attempt, and step 7 reports that one.
   REQUIRE(!calls.empty());
-  CHECK(calls.front().attempts == (1 + 3 * 3) * 3);
+  CHECK(calls.front().attempts == (1 + 3 * 3) * static_cast<int>(1 + Options{}.restart_inits.size()));
   CHECK(calls.back().stage == "sd_optimizer");
   CHECK(calls.back().attempt < calls.front().attempts);
   CHECK(result.flips_after_move > 0);
