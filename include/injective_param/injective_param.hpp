@@ -126,9 +126,9 @@ struct Options {
                             // iterations certified 1, 2, 2, 0, 2 and 0 of them (3 and 20 together
                             // 3); with these defaults, 460 further fresh cases left 2 to the new
                             // P0s, and 3 certified 1. Of the 12 corpus cases (dense, fold) that
-                            // finish every attempt uncertified, 20 certified none, nor did 1, 3
-                            // and 10 the 15 of the run feb9c62. Appended last, they change no case
-                            // that the first three P0s certify
+                            // finish every attempt uncertified, 3 and 20 certified none (nor did
+                            // 1, 3 and 10 the 15 of the run feb9c62). Appended last, they change no
+                            // case that the first three P0s certify
   double time_limit_s = 0;     // wall-clock budget for the whole solve, final exact check included; 0 or
                                // a budget beyond the clock's range (centuries) = none; < 0 is an InputError.
                                // The Tutte embedding is always computed (288k vertices: 7 s)
