@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Builds the benchmark corpus of injective_param from CGAL's data meshes (Debian's libcgal-demo).
 
-    python3 bench/make_corpus.py [--subset smoke|full|scaling|all|heldout|feasible] [--corpus-dir DIR]
+    python3 bench/make_corpus.py [--subset smoke|full|scaling|all|heldout|feasible|sweep] [--corpus-dir DIR]
                                  [--ip-corpus PATH] [--jobs N]
 
 The geometry is done by `ip-corpus` (bench/corpus_tool.cpp); this script picks the sources,
@@ -20,6 +20,10 @@ seeds (70 cases), in bench/corpus-feasible. Its targets are read off an injectiv
 ip-corpus certifies and writes beside them (constraints/ID.witness.obj), so every case has a
 solution: a failure there is the solver's, where one of the random regimes may ask for the
 impossible.
+`sweep` is not part of the benchmark either: the corpus's 35 disks under the regimes where the
+benchmark certifies every case (perturb, boundary, similarity), 10 fresh seeds each (replicates
+101-110: 1050 cases), in bench/corpus-sweep. Two seeds per disk and regime cannot tell 100% from
+99%; this many can (run.py --max-vertices keeps a run short). Its figures never go into the READMEs.
 
 The source meshes come from /usr/share/doc/libcgal-dev/data.tar.gz when libcgal-demo is
 installed; otherwise `apt-get download libcgal-demo` fetches the .deb into DIR/cache/deb and
@@ -71,8 +75,12 @@ HELDOUT_DIR = REPO / "bench" / "corpus-heldout"
 # close constrained pairs twisted around each other), on the corpus's disks.
 FEASIBLE_REGIMES = ["twist"]
 FEASIBLE_DIR = REPO / "bench" / "corpus-feasible"
+# Many seeds of the regimes the benchmark certifies in full, on the corpus's disks: their rare failures.
+SWEEP_REGIMES = ["perturb", "boundary", "similarity"]
+SWEEP_REPLICATES = list(range(101, 111))   # seeds of their own (case_seed), none of the corpus's
+SWEEP_DIR = REPO / "bench" / "corpus-sweep"
 # Subsets with a directory of their own, apart from the benchmark's corpus and never part of its figures.
-SEPARATE_DIRS = {"heldout": HELDOUT_DIR, "feasible": FEASIBLE_DIR}
+SEPARATE_DIRS = {"heldout": HELDOUT_DIR, "feasible": FEASIBLE_DIR, "sweep": SWEEP_DIR}
 FILE_NAMES = {"poly2": "poly2x^2+y^2-0.062500"}   # data/meshes/ names that would make poor case ids
 PATCH_MIN_FACES = 2000
 PATCH_MAX_FACES = 30000
@@ -104,13 +112,14 @@ MANIFEST_FIELDS = ["case_id", "set", "smoke", "source", "making", "disk_id", "le
                    "reference_file", "constraints_file", "regime", "replicate", "seed", "detail", "constraints",
                    "vertices", "faces", "disk_params"]
 
-SUBSETS = ["smoke", "full", "scaling", "all", "heldout", "feasible"]
+SUBSETS = ["smoke", "full", "scaling", "all", "heldout", "feasible", "sweep"]
 
 
 def covers(built, wanted):
     """Whether a corpus built for subset `built` contains every case of subset `wanted`."""
     contents = {"smoke": {"smoke"}, "full": {"smoke", "full"}, "scaling": {"scaling"},
-                "all": {"smoke", "full", "scaling", "all"}, "heldout": {"heldout"}, "feasible": {"feasible"}}
+                "all": {"smoke", "full", "scaling", "all"}, "heldout": {"heldout"}, "feasible": {"feasible"},
+                "sweep": {"sweep"}}
     return wanted in contents.get(built, set())
 
 
@@ -336,7 +345,7 @@ def plan(subset, sources):
         names = sorted({d for d, _, _ in SMOKE})
         disks = [dict(id=name, source=name, making="as_is", params="") for name in names]
         disks.sort(key=lambda d: AS_IS.index(d["id"]))
-    elif subset in ("full", "all", "feasible"):
+    elif subset in ("full", "all", "feasible", "sweep"):
         disks = plan_disks(sources)
     elif subset == "heldout":
         disks = plan_disks(sources, HELDOUT_AS_IS, HELDOUT_CLOSED, HELDOUT_PATCH_SOURCES, HELDOUT_PATCHES_PER_SOURCE)
@@ -344,8 +353,9 @@ def plan(subset, sources):
         disks = []
     cases = []
     for disk in disks:
-        for regime in (FEASIBLE_REGIMES if subset == "feasible" else REGIMES):
-            for k in (HELDOUT_REPLICATES if subset == "heldout" else REPLICATES):
+        regimes = {"feasible": FEASIBLE_REGIMES, "sweep": SWEEP_REGIMES}.get(subset, REGIMES)
+        for regime in regimes:
+            for k in {"heldout": HELDOUT_REPLICATES, "sweep": SWEEP_REPLICATES}.get(subset, REPLICATES):
                 if subset == "smoke" and (disk["id"], regime, k) not in smoke:
                     continue
                 case_id = f"{disk['id']}.{regime}.{k}"
@@ -512,8 +522,8 @@ def git_describe():
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--subset", choices=SUBSETS, default="all")
-    parser.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout, bench/corpus-feasible for "
-                                             "heldout, feasible)")
+    parser.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout, bench/corpus-feasible, "
+                                             "bench/corpus-sweep for heldout, feasible, sweep)")
     parser.add_argument("--cache-dir", help="where the CGAL meshes are extracted (default: CORPUS_DIR/cache)")
     parser.add_argument("--ip-corpus", help="path of the ip-corpus executable (default: build/bench/ip-corpus)")
     parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="parallel ip-corpus processes")

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Runs injective_param's benchmark: every case in its own process, every result re-certified.
 
-    python3 bench/run.py [--subset smoke|full|scaling|all|heldout|feasible] [--time-limit S] [--jobs N]
+    python3 bench/run.py [--subset smoke|full|scaling|all|heldout|feasible|sweep] [--time-limit S] [--jobs N]
                          [--cli PATH] [--ip-corpus PATH] [--corpus-dir DIR] [--out DIR]
                          [--build-corpus] [--filter REGEX] [--max-vertices N] [--solve-args ARGS]
                          [--update-readme]
@@ -986,6 +986,8 @@ def refusal_to_publish(info):
     """Why the run described by `info` (run_info.json's fields) may not go into the READMEs, or None."""
     if info.get("subset") == "heldout":
         return "the held-out set's figures stay in its run directory (bench/README.md, Held-out set)"
+    if info.get("subset") == "sweep":
+        return "the sweep's figures stay in its run directory (bench/README.md, Sweep)"
     if info.get("filter") or info.get("max_vertices") is not None:
         return "a run restricted by --filter or --max-vertices is not its whole subset"
     return None
@@ -1227,8 +1229,8 @@ def main(argv=None):
     p.add_argument("--cli", help="injective-param executable (default: build/injective-param)")
     p.add_argument("--ip-corpus", help="ip-corpus executable, for building the corpus")
     p.add_argument("--rss-helper", help="ip-peak-rss executable (default: next to ip-corpus)")
-    p.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout, bench/corpus-feasible for "
-                                        "--subset heldout, feasible)")
+    p.add_argument("--corpus-dir", help="default: bench/corpus (bench/corpus-heldout, bench/corpus-feasible, "
+                                        "bench/corpus-sweep for --subset heldout, feasible, sweep)")
     p.add_argument("--corpus-jobs", type=int, default=os.cpu_count() or 1)
     p.add_argument("--build-corpus", action="store_true", help="rebuild the corpus for the subset first")
     p.add_argument("--out", default=str(REPO / "bench" / "results"), help="results directory")
@@ -1239,7 +1241,7 @@ def main(argv=None):
                    help="extra options for every `solve`, e.g. '--init-iterations 0' (recorded in the summary)")
     p.add_argument("--update-readme", action="store_true",
                    help="publish to bench/latest/ and rewrite the marked sections of bench/README.md, README.md "
-                        "(--subset feasible: only its own sections; refused for heldout and for partial runs)")
+                        "(--subset feasible: only its own sections; refused for heldout, sweep and partial runs)")
     p.add_argument("--check-only", metavar="RUN_DIR", help="re-certify the outputs of an earlier run")
     p.add_argument("--summarize", metavar="RUN_DIR",
                    help="rewrite the summary, plots, results.csv (in the current columns) and (with "
@@ -1282,7 +1284,7 @@ def main(argv=None):
     if run_dir.exists():
         shutil.rmtree(run_dir)
     (run_dir / "cases").mkdir(parents=True)
-    full_corpus = (args.subset in ("full", "all", "heldout", "feasible") and not args.filter and args.max_vertices is None)
+    full_corpus = (args.subset in ("full", "all", "heldout", "feasible", "sweep") and not args.filter and args.max_vertices is None)
     command = "python3 bench/run.py " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     info = {"subset": args.subset, "full_corpus": full_corpus, "command": command,
             "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),

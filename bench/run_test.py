@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Unit tests of bench/run.py's summary arithmetic (ctest: bench_runner): the comparison with the
-previous published run, the quantiles it reports, and issue 3's 100k-vertex interpolation."""
+previous published run, the quantiles it reports, and issue 3's 100k-vertex interpolation; and of
+the sweep subset's plan (make_corpus.plan) and its refusal to publish."""
 import math
 import random
 import statistics
@@ -9,6 +10,7 @@ import unittest
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+import make_corpus  # noqa: E402
 import run  # noqa: E402
 
 
@@ -116,6 +118,36 @@ class FoldArrangements(unittest.TestCase):
     def test_no_fold_case_means_no_line(self):
         s = run.summarize([self.case("a", "dense", "-", 1)], {})
         self.assertEqual(run.fold_arrangement_line(s), [])
+
+
+class SweepSubset(unittest.TestCase):
+    # plan() reads the sources only for the patches' face counts: any OFF with enough faces will do.
+    def plan(self, subset, tmp):
+        off = Path(tmp) / "m.off"
+        off.write_text("OFF\n3 10000 0\n" + "0 0 0\n" * 3 + "3 0 1 2\n" * 10000)
+        sources = {name: off for name in make_corpus.AS_IS + make_corpus.CLOSED}
+        return make_corpus.plan(subset, sources)
+
+    def test_many_fresh_seeds_of_the_regimes_the_benchmark_certifies(self):
+        import tempfile
+        with tempfile.TemporaryDirectory() as tmp:
+            disks, cases = self.plan("sweep", tmp)
+            _, corpus = self.plan("full", tmp)
+        self.assertEqual(len(disks), 35)
+        self.assertEqual(len(cases), 35 * 3 * 10)
+        self.assertEqual({c["regime"] for c in cases}, {"perturb", "boundary", "similarity"})
+        self.assertEqual(len({c["case_id"] for c in cases}), len(cases))
+        seeds = [c["seed"] for c in cases]
+        self.assertEqual(len(set(seeds)), len(seeds))
+        self.assertFalse(set(seeds) & {c["seed"] for c in corpus})   # none of the benchmark's cases again
+        self.assertFalse({c["case_id"] for c in cases} & {c["case_id"] for c in corpus})
+
+    def test_its_figures_are_not_published(self):
+        self.assertIn("sweep", run.refusal_to_publish({"subset": "sweep"}))
+        self.assertIsNone(run.refusal_to_publish({"subset": "full"}))
+        self.assertEqual(make_corpus.default_corpus_dir("sweep"), make_corpus.SWEEP_DIR)
+        self.assertTrue(make_corpus.covers("sweep", "sweep"))
+        self.assertFalse(make_corpus.covers("all", "sweep"))
 
 
 if __name__ == "__main__":
