@@ -351,11 +351,12 @@ def plan(subset, sources):
         disks = plan_disks(sources, HELDOUT_AS_IS, HELDOUT_CLOSED, HELDOUT_PATCH_SOURCES, HELDOUT_PATCHES_PER_SOURCE)
     else:
         disks = []
+    regimes = {"feasible": FEASIBLE_REGIMES, "sweep": SWEEP_REGIMES}.get(subset, REGIMES)
+    replicates = {"heldout": HELDOUT_REPLICATES, "sweep": SWEEP_REPLICATES}.get(subset, REPLICATES)
     cases = []
     for disk in disks:
-        regimes = {"feasible": FEASIBLE_REGIMES, "sweep": SWEEP_REGIMES}.get(subset, REGIMES)
         for regime in regimes:
-            for k in {"heldout": HELDOUT_REPLICATES, "sweep": SWEEP_REPLICATES}.get(subset, REPLICATES):
+            for k in replicates:
                 if subset == "smoke" and (disk["id"], regime, k) not in smoke:
                     continue
                 case_id = f"{disk['id']}.{regime}.{k}"

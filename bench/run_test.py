@@ -6,6 +6,7 @@ import math
 import random
 import statistics
 import sys
+import tempfile
 import unittest
 from pathlib import Path
 
@@ -129,7 +130,6 @@ class SweepSubset(unittest.TestCase):
         return make_corpus.plan(subset, sources)
 
     def test_many_fresh_seeds_of_the_regimes_the_benchmark_certifies(self):
-        import tempfile
         with tempfile.TemporaryDirectory() as tmp:
             disks, cases = self.plan("sweep", tmp)
             _, corpus = self.plan("full", tmp)
