@@ -73,12 +73,11 @@
 
 namespace injective_param {
 
-struct FlipRemovalOptions {
+struct FlipRemovalOptions {  // the measurements behind the defaults that are ours: docs/defaults.md
   int max_iterations = 2000;   // hard cap on projection/solve rounds
   int stall_iterations = 100;  // stop after this many rounds without fewer flips
-  double distortion_bound = 7.0;  // K: σ1/σ2 of the targets; 5–10 beat 2–3 (too stiff) and 100
-                                  // (too weak a pull out of flips) on our test sets; a K
-                                  // schedule (raise/lower on stalls) did not help, so K is fixed
+  double distortion_bound = 7.0;  // K: σ1/σ2 of the targets; 2–3 too stiff, 100 too weak a pull
+                                  // out of flips
   double relaxation = 3.0;  // target = J + relaxation·(Π(J) - J): over-relaxed projection, fewer
                             // rounds and fewer stalls than plain alternation (1) on our test sets
   double momentum = 0.8;    // project at X + momentum·(X - X_previous) (heavy ball): about half the
@@ -88,13 +87,9 @@ struct FlipRemovalOptions {
   double max_singular_value = std::numeric_limits<double>::infinity();  // hi_f, same units; no
                                      // upper bound by default: growing is never what flips a face
   int untangle_sweeps = 20;  // local max–min untangling of what projection leaves; 0 = none
-  int winslow_rounds = 200;  // ε rounds of the Winslow untangling of what is still left (each
-                             // up to 50 L-BFGS steps, and it gives up after 15 rounds without a
-                             // new low in its fold count); 0 = none. ε shrinks by about 6% a round
-                             // and the last folds go only near ε ~ 0.005 (23 and 41 rounds in
-                             // patch-30.dense.1 and mesh_with_border.dense.1). Against 10 rounds of
-                             // 200 steps, the full benchmark gained 3 cases (those two and
-                             // homer-patch2.dense.2) and lost none
+  int winslow_rounds = 200;  // ε rounds of the Winslow untangling of what is still left (each up
+                             // to 50 L-BFGS steps; it gives up after 15 rounds without a new low
+                             // in its fold count); 0 = none
 };
 
 StageStats remove_flips(const Eigen::MatrixXi& F, const RestShape& rest, Eigen::MatrixX2d& X,

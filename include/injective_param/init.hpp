@@ -42,9 +42,8 @@ struct TutteOptions {
 struct InitOptions {
   TutteOptions tutte;
   // Free-boundary SCAF iterations after Tutte: -1 = to convergence (relative_tolerance, at most
-  // 1000 iterations, whatever SdOptions::max_iterations says), 0 = Tutte only. The final
-  // energy does not depend on it (as the paper found; on 79 benchmark cases: median ratio 1.0000
-  // against convergence for both 0 and 5), but 5 was fastest end to end (median -21%).
+  // 1000 iterations, whatever SdOptions::max_iterations says), 0 = Tutte only. The final energy
+  // does not depend on it (as the paper found), 5 was fastest end to end (docs/defaults.md).
   int scaf_iterations = 5;
   // Its stop on a small decrease, finer than step 7's (SdOptions::relative_tolerance): P0 is
   // where every later stage starts, and which cases end certified is chaotic in it.

@@ -309,21 +309,11 @@ struct SdProfile {
   int factorizations = 0;  // numeric factorizations (directions not from CG, plus failed attempts)
 };
 
-struct SdOptions {
+struct SdOptions {  // the measurements behind the defaults that are ours: docs/defaults.md
   SdMethod method = SdMethod::Hybrid;           // fastest in wall time on the examples ([.sd_bench])
-  int max_iterations = 1000;                    // SCAF iterations (each rebuilds the scaffold). 100
-                                                // stopped 19 of the 328 certified benchmark cases
-                                                // short of the tolerance, some far from it
-                                                // (mushroom.fold.2 at 9.9 times the energy it then
-                                                // reaches); with 1000 all 19 stop on the tolerance,
-                                                // within 584 iterations, for 11 s more in all
+  int max_iterations = 1000;                    // SCAF iterations (each rebuilds the scaffold)
   double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old falls below this
-                                                // (ours: the SCAF paper runs a fixed count). Against
-                                                // 1e-5, on the 320 cases the benchmark certified
-                                                // (CG forcing 0.1, at most 100 iterations then):
-                                                // step 7 -31% time, energy median +0.07%, but 9
-                                                // above +1% (max +7%); stopping only after 3-5 small
-                                                // steps in a row recovered 3 of those 9
+                                                // (ours: the SCAF paper runs a fixed count)
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
