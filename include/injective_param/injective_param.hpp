@@ -71,8 +71,9 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
   FlipRemovalOptions flips;
   RemeshOptions remesh;
   SdOptions sd;  // init, pulls and step 7; the init and the pulls take exact Newton steps (they
-                 // ignore sd.pcg_iterations), the init its tolerance from init, the pulls their
-                 // step rule from pull_methods
+                 // ignore sd.pcg_iterations: which folds a case keeps is chaotic in their path,
+                 // solve.cpp), the init its tolerance from init, the pulls their step rule from
+                 // pull_methods
   int max_remesh_rounds = 10;    // remesh + flip-removal rounds before giving up (paper: 10); >= 0
   int remesh_stall_rounds = 1;   // ... or after this many rounds in a row without fewer flips; 0 = never
   int max_pull_iterations = 1000;  // SCAF iterations of one pull (step 5'), which also stops when it stalls; >= 1
