@@ -35,6 +35,7 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <iostream>
 #include <limits>
@@ -610,8 +611,11 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
   }
   FILE* file = std::fopen(out.c_str(), "w");
   if (!file) throw std::runtime_error("cannot write " + out);
+  // The reference by its file name, not its path, so that a corpus built in another directory
+  // has the same files.
   std::fprintf(file, "# regime %s%s%s, seed %llu, from the reference layout %s\n", regime.c_str(),
-               detail.empty() ? "" : " ", detail.c_str(), seed, ref_path.c_str());
+               detail.empty() ? "" : " ", detail.c_str(), seed,
+               std::filesystem::path(ref_path).filename().string().c_str());
   for (size_t i = 0; i < chosen.size(); ++i) std::fprintf(file, "%d %.17g %.17g\n", chosen[i], targets[i].x(), targets[i].y());
   if (std::fclose(file) != 0) throw std::runtime_error("cannot write " + out);
   std::printf("constraints=%d detail=%s\n", static_cast<int>(chosen.size()), detail.empty() ? "-" : detail.c_str());

@@ -48,6 +48,14 @@ expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/
 expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.twist.constraints" -o "$TMP/cap.out.obj"
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.out.obj"
 
+# A corpus built in another directory has the same constraint files: the comment line names the
+# reference by its file name, not its path.
+mkdir -p "$TMP/elsewhere" && cp "$TMP/cap.ref.obj" "$TMP/elsewhere/cap.ref.obj"
+"$TOOL" constraints "$CAP" "$TMP/cap.ref.obj" perturb 5 "$TMP/here.constraints" >/dev/null || ko "perturb constraints"
+"$TOOL" constraints "$CAP" "$TMP/elsewhere/cap.ref.obj" perturb 5 "$TMP/there.constraints" >/dev/null || ko "perturb constraints elsewhere"
+if cmp -s "$TMP/here.constraints" "$TMP/there.constraints"; then ok "constraint files independent of the reference's directory"
+else ko "constraint files differ with the reference in another directory: $(head -1 "$TMP/there.constraints")"; fi
+
 # The reference does not depend on the BLAS's thread count the environment asks for: the saddle
 # twice subdivided (21k vertices) is factored supernodally, through the BLAS, where a threaded
 # OpenBLAS on 1 and on 2 threads gives two different layouts.
