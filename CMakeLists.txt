@@ -70,6 +70,7 @@ endif()
 
 # ---- install + package config ----
 install(DIRECTORY include/injective_param DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES docs/defaults.md DESTINATION ${CMAKE_INSTALL_DOCDIR})  # the headers point to it
 install(TARGETS injective_param EXPORT injective_paramTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -18,6 +18,7 @@ TEST_CASE("the umbrella header compiles without CGAL or CHOLMOD", "[headers]") {
 // docs/defaults.md keeps the measurements behind the defaults; a default changed in a header
 // without its page would leave the page arguing for a value the code no longer has.
 #include <fstream>
+#include <iomanip>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -27,9 +28,9 @@ TEST_CASE("the umbrella header compiles without CGAL or CHOLMOD", "[headers]") {
 
 namespace {
 
-std::string written(double v) {
+std::string written(double v) {  // every digit: two different doubles never read the same
   std::ostringstream s;
-  s << v;
+  s << std::setprecision(17) << v;
   return s.str();
 }
 // "Struct.member" -> value as written, from the page's "## `Struct` (...)" sections and the
@@ -53,7 +54,10 @@ std::map<std::string, std::string> documented_defaults(const std::string& path) 
         if (used == value.size()) value = written(number);
       } catch (const std::exception&) {
       }
-      found[section + "." + (*it)[1].str()] = value;
+      const std::string name = section + "." + (*it)[1].str();
+      INFO(name << " on the page twice");
+      CHECK(found.count(name) == 0);
+      found[name] = value;
     }
   }
   return found;

@@ -75,29 +75,37 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
                  // solve.cpp), the init its tolerance from init, the pulls their step rule from
                  // pull_methods
   int max_remesh_rounds = 10;    // remesh + flip-removal rounds before giving up (paper: 10); >= 0
-  int remesh_stall_rounds = 1;   // ... or after this many rounds in a row without fewer flips; 0 = never
-  int max_pull_iterations = 1000;  // SCAF iterations of one pull (step 5'), which also stops when it stalls; >= 1
+  int remesh_stall_rounds = 1;   // ... or after this many rounds in a row without fewer flips;
+                                 // 0 = never
+  int max_pull_iterations = 1000;  // SCAF iterations of one pull (step 5'; a path's legs before the
+                                 // last get a share each), which also stops when it stalls; >= 1
   std::vector<double> pull_strengths = {1, 10, 100};  // the pull's weight relative to E_mesh, tried
-                                 // in turn from the fitted P0: a harder pull gets closer before it stalls
+                                 // in turn from the fitted P0: a harder pull gets closer before it
+                                 // stalls
   int pull_groups = 3;           // then the same pulls farthest first, the constrained vertices
-                                 // joining in this many groups; <= 1 = none, <= 1000
+                                 // joining in this many groups (at most one per vertex); <= 1 =
+                                 // none, <= 1000
   int pull_path_steps = 5;       // then along turning as-rigid-as-possible paths of this many legs
                                  // (pull_path.hpp); <= 1 = none, <= 1000
   std::vector<SdMethod> pull_methods = {SdMethod::ProjectedNewton, SdMethod::Hybrid};  // every pull
                                  // above with each step rule in turn; empty = no pulls
   double compare_routes_above = 10;  // a success more distorted than this × the fitted P0 after step
-                                 // 7 is compared with the first pull of each later route and step
-                                 // rule, and the least distorted is kept; 0 = never
+                                 // 7 is compared with the first pull of each route and step rule
+                                 // still to come (not the certifying pair's later strengths), and
+                                 // the least distorted is kept; 0 = never
   std::vector<int> restart_inits = {0, -1, 3, 20};  // when all of that fails: steps 2–5' again from
                                  // P0s of these InitOptions::scaf_iterations (0 = Tutte, -1 =
                                  // converged), in turn; empty = none
-  double time_limit_s = 0;       // wall-clock budget of the whole solve, final check included; 0 (or
-                                 // centuries) = none; < 0 is an InputError. The Tutte embedding
-                                 // always runs to its end (288k vertices: 7 s)
-  int threads = 0;  // the jump and the pulls from one P0 run this many at a time, each on its own
-                    // thread with its own copy of the problem (memory grows with it), with the bits
-                    // of running them one by one; 0 = one per core, at most 4; 1 = the calling thread alone; up to
-                    // 256; always 1 with OpenBLAS's serial build, which two threads cannot share
+  double time_limit_s = 0;       // wall-clock budget of the whole solve, final exact check included;
+                                 // 0 or a budget beyond the clock's range (centuries) = none; < 0
+                                 // is an InputError. The Tutte embedding always runs to its end
+                                 // (288k vertices: 7 s)
+  int threads = 0;  // the jump and the pulls from one P0 run this many at a time, in their order,
+                    // each on its own thread with its own copy of the problem (memory grows with
+                    // it); the outcome is that of running them one by one (only a time limit can
+                    // tell the difference); 0 = one per core, at most 4; 1 = the calling thread
+                    // alone; up to 256; always 1 with OpenBLAS's serial build, which two threads
+                    // cannot share
   std::function<void(const Progress&)> progress;  // called one call at a time, possibly from one of
                     // solve()'s threads; an exception it throws stops the solve and propagates (a
                     // way to cancel)
