@@ -33,6 +33,17 @@ std::string written(double v) {  // every digit: two different doubles never rea
   s << std::setprecision(17) << v;
   return s.str();
 }
+std::string written(injective_param::SdMethod m) {
+  using injective_param::SdMethod;
+  return m == SdMethod::ProjectedNewton ? "ProjectedNewton" : m == SdMethod::Slim ? "Slim" : "Hybrid";
+}
+template <typename T>
+std::string written(const std::vector<T>& v) {
+  std::string s = "{";
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + written(v[i]);
+  return s + "}";
+}
+
 // "Struct.member" -> value as written, from the page's "## `Struct` (...)" sections and the
 // "**`member = value`**" (or "**`a = 1`, `b = 2`**") that open its paragraphs.
 std::map<std::string, std::string> documented_defaults(const std::string& path) {
@@ -61,23 +72,6 @@ std::map<std::string, std::string> documented_defaults(const std::string& path) 
     }
   }
   return found;
-}
-
-std::string written(const std::vector<double>& v) {
-  std::string s = "{";
-  for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + written(v[i]);
-  return s + "}";
-}
-std::string written(const std::vector<int>& v) {
-  return written(std::vector<double>(v.begin(), v.end()));
-}
-std::string written(const std::vector<injective_param::SdMethod>& v) {
-  std::string s = "{";
-  for (size_t i = 0; i < v.size(); ++i)
-    s += (i ? ", " : "") + std::string(v[i] == injective_param::SdMethod::ProjectedNewton ? "ProjectedNewton"
-                                       : v[i] == injective_param::SdMethod::Slim          ? "Slim"
-                                                                                           : "Hybrid");
-  return s + "}";
 }
 
 }  // namespace
