@@ -760,14 +760,22 @@ def met(flag):
 
 def headline(s):
     t = s["targets"]
-    lines = [f"- success: {pct(s['corpus']['success_rate'])} of {s['corpus']['cases']} corpus cases certified "
-             f"(target ≥ 99.8%: {met(t['success_rate']['met'])})" if s["corpus"]["cases"] else
+    # The targets are the benchmark's: a held-out or sweep run reports its figures only, and has no
+    # scaling set to fit a slope on.
+    benchmark = s.get("subset") not in ("heldout", "sweep")
+
+    def target(text, flag):
+        return f" (target {text}: {met(flag)})" if benchmark else ""
+
+    lines = [f"- success: {pct(s['corpus']['success_rate'])} of {s['corpus']['cases']} corpus cases certified"
+             + target(f"≥ {100 * TARGET_SUCCESS:g}%", t["success_rate"]["met"]) if s["corpus"]["cases"] else
              "- success: no corpus cases in this run",
-             f"- median solve time up to 10k vertices: {secs(t['median_seconds_up_to_10k_vertices']['value'])} "
-             f"(target < 1 s: {met(t['median_seconds_up_to_10k_vertices']['met'])})",
-             f"- scaling: log–log slope of solve time against vertex count "
-             f"{'—' if t['scaling_slope']['value'] is None else format(t['scaling_slope']['value'], '.3f')} "
-             f"(target < 1.2: {met(t['scaling_slope']['met'])})"]
+             f"- median solve time up to 10k vertices: {secs(t['median_seconds_up_to_10k_vertices']['value'])}"
+             + target(f"< {TARGET_MEDIAN_S:g} s", t["median_seconds_up_to_10k_vertices"]["met"])]
+    if benchmark:
+        lines.append(f"- scaling: log–log slope of solve time against vertex count "
+                     f"{'—' if t['scaling_slope']['value'] is None else format(t['scaling_slope']['value'], '.3f')}"
+                     + target(f"< {TARGET_SLOPE:g}", t["scaling_slope"]["met"]))
     large = t.get("seconds_at_100k_vertices")
     if large and large["value"] is not None:
         lo, hi = large["between_levels"]
@@ -984,10 +992,10 @@ def replace_between_markers(path, text, name="bench"):
 
 def refusal_to_publish(info):
     """Why the run described by `info` (run_info.json's fields) may not go into the READMEs, or None."""
-    if info.get("subset") == "heldout":
-        return "the held-out set's figures stay in its run directory (bench/README.md, Held-out set)"
-    if info.get("subset") == "sweep":
-        return "the sweep's figures stay in its run directory (bench/README.md, Sweep)"
+    kept = {"heldout": ("the held-out set's", "Held-out set"), "sweep": ("the sweep's", "Sweep")}
+    if info.get("subset") in kept:
+        whose, section = kept[info["subset"]]
+        return f"{whose} figures stay in its run directory (bench/README.md, {section})"
     if info.get("filter") or info.get("max_vertices") is not None:
         return "a run restricted by --filter or --max-vertices is not its whole subset"
     return None

@@ -97,6 +97,19 @@ class Headline(unittest.TestCase):
         self.assertIn("100k vertices: — (no certified scaling levels on both sides of 100000", missing)
         self.assertIn("not measured", missing)
 
+    def test_heldout_and_sweep_runs_report_figures_without_the_benchmarks_targets(self):
+        for subset in ("heldout", "sweep"):
+            s = self.summary({"value": None, "between_levels": None, "met": None})
+            s.update(subset=subset, corpus={"success_rate": 0.9, "cases": 20}, scaling_set={"cases": 0})
+            text = "\n".join(run.headline(s))
+            self.assertIn("- success: 90.0% of 20 corpus cases certified\n", text)
+            self.assertIn("- median solve time up to 10k vertices: 0.3 s\n", text)
+            self.assertNotIn("target", text)
+            self.assertNotIn("scaling", text)
+        s = self.summary({"value": None, "between_levels": None, "met": None})
+        s.update(subset="all", corpus={"success_rate": 0.9, "cases": 20})
+        self.assertIn("certified (target ≥ 99.8%: not measured)", "\n".join(run.headline(s)))
+
 
 class FoldArrangements(unittest.TestCase):
     def case(self, case_id, regime, detail, success):

@@ -119,8 +119,8 @@ struct Result {
   Certificate certificate;     // verify() of uv
   std::vector<int> folded_constraints;  // constrained vertices with a flipped or degenerate
                                // triangle of P in their fan, in increasing order (empty on
-                               // success): the targets to move or drop first. In 30 of the
-                               // benchmark's 31 failures (791bf3a) these fans held every flip left
+                               // success): the targets to move or drop first. In each of the
+                               // benchmark's 27 failures at cf25137 they held every flip left in P
   std::vector<StageStats> stages;  // in pipeline order; flip_removal/remesh once per round
   int remesh_rounds = 0;
   int flips_after_move = -1;   // flipped or degenerate triangles of P ∪ S after step 4
