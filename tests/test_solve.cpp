@@ -507,6 +507,26 @@ TEST_CASE("solve: meshes and targets at the ends of the supported range", "[solv
   }
 }
 
+TEST_CASE("solve: a tiny mesh with no constraint or one is laid out at its own scale", "[solve]") {
+  // The Tutte circle has radius 1 wherever the mesh is; scaled down in place to a 1e-16 mesh, its
+  // layout kept no bits and its boundary points coincided (an InputError from the scaffold).
+  // The SD energy does not change when mesh and layout are scaled alike: the energy at scale 1.
+  const Example e = load("wavy_disk.ply");
+  const int a = nearest(e.tutte, 0.3, 0.0);
+  const double unit_energy = solve(e.data.V, e.data.F, ConstraintMap{}).energy;
+  for (const double scale : {1e-8, 1e-16, 1e-24}) {
+    INFO("mesh scale " << scale);
+    Example scaled = e;
+    scaled.data.V *= scale;
+    for (const ConstraintMap& constraints : {ConstraintMap{}, ConstraintMap{{a, {2 * scale, -3 * scale}}}}) {
+      INFO(constraints.size() << " constraint(s)");
+      const Result result = solve(scaled.data.V, scaled.data.F, constraints);
+      require_certified(scaled, constraints, result);
+      CHECK(result.energy == Approx(unit_energy).epsilon(1e-3));
+    }
+  }
+}
+
 TEST_CASE("solve: the three entry points agree and runs are deterministic", "[solve]") {
   const Example e = load("saddle.obj");
   const ConstraintMap constraints{{0, {0, 0}}, {36, {1, 0}}, {1368, {1, 1}}, {684, {0.8, 0.2}}};

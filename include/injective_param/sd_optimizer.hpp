@@ -691,6 +691,9 @@ inline Eigen::MatrixX2d step(const Problem& p, const Eigen::MatrixX2d& W, const 
 // s = (Σ a|J⁻¹|² / Σ a|J|²)^¼ (ψ(sJ) = s²|J|² + s⁻²|J⁻¹|²). A Tutte layout on the unit circle is
 // typically far too small; Newton on the σ⁻² barrier would need many damped steps to grow it,
 // which this does in closed form. Scaling keeps every orientation, so injectivity is preserved.
+// In place, a mesh far smaller than its layout's distance from the origin keeps few bits of its
+// coordinates (a 1e-16 mesh from the unit circle rounds to a point): when more than 20 would go,
+// the centroid moves to the origin as well (a free boundary makes translation free).
 // Returns the new energy (the old one, with UV untouched, unless it is lower).
 inline double rescale_optimally(const RestShape& rest, const Eigen::MatrixXi& F, Eigen::MatrixX2d& UV,
                                 double energy) {
@@ -709,9 +712,13 @@ inline double rescale_optimally(const RestShape& rest, const Eigen::MatrixXi& F,
   for (Eigen::Index v = 0; v < UV.rows(); ++v)
     if (referenced[v]) centre += UV.row(v), ++count;
   centre /= count;
+  double reach = 0;  // of the scaled layout from its centroid
+  for (Eigen::Index v = 0; v < UV.rows(); ++v)
+    if (referenced[v]) reach = std::max(reach, scale * (UV.row(v) - centre).cwiseAbs().maxCoeff());
+  const Eigen::RowVector2d at = centre.cwiseAbs().maxCoeff() <= 0x1p20 * reach ? centre : Eigen::RowVector2d::Zero();
   Eigen::MatrixX2d scaled = UV;
   for (Eigen::Index v = 0; v < UV.rows(); ++v)
-    if (referenced[v]) scaled.row(v) = centre + scale * (UV.row(v) - centre);
+    if (referenced[v]) scaled.row(v) = at + scale * (UV.row(v) - centre);
   const double scaled_energy = symmetric_dirichlet(rest, F, scaled);
   if (!(scaled_energy < energy) || count_nonpositive_triangles(F, scaled) > 0) return energy;
   UV = scaled;
