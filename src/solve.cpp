@@ -96,6 +96,7 @@ struct Pipeline {
   std::vector<int> boundary_loop;  // P's boundary, counter-clockwise
   int attempt = 1;                 // Progress::attempt
   StageStats step7;                // step 7 of the layout constrain() returned certified
+  bool progress_threw = false;     // Options::progress threw: its exception is the caller's
 
   void record(StageStats stats) {
     result.stages.push_back(std::move(stats));
@@ -670,17 +671,26 @@ struct Pipeline {
     // 2–5'.
     Eigen::MatrixX2d UV;
     int fewest = std::numeric_limits<int>::max();  // a failure returns the attempt that left the fewest flips
-    int flips = constrain(P0, UV, fewest);
-
-    // 1'. When every attempt fails, all of them again from P0s made by other inits.
-    for (const int scaf_iterations : options.restart_inits) {
-      if (flips == 0 || control.expired()) break;
-      InitOptions other = options.init;
-      other.scaf_iterations = scaf_iterations;
-      ++attempt;
-      control.report("init", 0);
-      record(initial_layout(V, F, P0, other, exact_newton(), control));
+    int flips = 0;
+    try {
       flips = constrain(P0, UV, fewest);
+
+      // 1'. When every attempt fails, all of them again from P0s made by other inits.
+      for (const int scaf_iterations : options.restart_inits) {
+        if (flips == 0 || control.expired()) break;
+        InitOptions other = options.init;
+        other.scaf_iterations = scaf_iterations;
+        ++attempt;
+        control.report("init", 0);
+        record(initial_layout(V, F, P0, other, exact_newton(), control));
+        flips = constrain(P0, UV, fewest);
+      }
+    } catch (const InputError& e) {
+      // The input passed every check, so a stage refusing the layout it was handed is the solver
+      // failing, not the input (a mesh whose features span more than double precision, once
+      // placed at the targets, can get two boundary vertices rounded to one point): an answer.
+      if (progress_threw) throw;
+      return finish(UV.rows() > 0 ? UV : P0, std::string("stopped, a stage could not go on: ") + e.what(), start);
     }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
@@ -753,7 +763,12 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
   if (options.progress)
     pipeline.control.progress = [&options, &pipeline, attempts = pipeline.most_attempts()](const std::string& stage,
                                                                                           double fraction) {
-      options.progress(Progress{stage, fraction, pipeline.attempt, attempts});
+      try {
+        options.progress(Progress{stage, fraction, pipeline.attempt, attempts});
+      } catch (...) {
+        pipeline.progress_threw = true;
+        throw;
+      }
     };
   Result result = pipeline.run();
   result.warnings = std::move(warnings);

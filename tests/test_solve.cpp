@@ -321,6 +321,11 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
     };
     INFO(threads << " thread(s)");
     CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, throwing), "stopped at attempt 2");
+    // Even an InputError, which solve() answers with a failed Result when a stage throws it.
+    throwing.progress = [](const Progress& p) {
+      if (p.attempt == 2) throw InputError("the caller's own");
+    };
+    CHECK_THROWS_AS(solve(e.data.V, e.data.F, mirrored, throwing), InputError);
   }
 
   // A list option's bad entry is named by its index.
@@ -525,6 +530,28 @@ TEST_CASE("solve: a tiny mesh with no constraint or one is laid out at its own s
       CHECK(result.energy == Approx(unit_energy).epsilon(1e-3));
     }
   }
+}
+
+TEST_CASE("solve: a stage that cannot go on gives a failed Result, not an InputError", "[solve]") {
+  // A fan whose rings shrink from 1 to 1e-20 toward the constrained vertex 0 passes every input
+  // check, but placed at the targets its innermost boundary vertex rounds onto vertex 0's target.
+  Eigen::MatrixXd V(11, 3);
+  V.row(0) << 0, 0, 0;
+  for (int k = 0; k < 5; ++k) {
+    const double r = std::pow(1e-5, k);
+    V.row(1 + 2 * k) << r, 0, 0;
+    V.row(2 + 2 * k) << 0.5 * r, 0.8660254037844386 * r, 0;
+  }
+  Eigen::MatrixXi F(9, 3);
+  F << 0, 9, 10, 3, 1, 2, 3, 2, 4, 5, 3, 4, 5, 4, 6, 7, 5, 6, 7, 6, 8, 9, 7, 8, 9, 8, 10;
+  REQUIRE(validate_disk_mesh(V, F).empty());
+  const ConstraintMap constraints{{0, {0, 0}}, {1, {1, 0}}, {2, {0, 1}}};
+  Result result;
+  REQUIRE_NOTHROW(result = solve(V, F, constraints));
+  CHECK_FALSE(result.success);
+  CHECK_THAT(result.message, Catch::StartsWith("stopped, a stage could not go on: layout boundary is not simple"));
+  CHECK(result.uv.rows() == V.rows());
+  CHECK_FALSE(result.certificate.success());
 }
 
 TEST_CASE("solve: the three entry points agree and runs are deterministic", "[solve]") {

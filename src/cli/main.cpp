@@ -351,10 +351,13 @@ int cmd_solve(int argc, char** argv) {
   if (!args.has("--quiet")) {
     std::ostream& summary = summary_to_stderr(outputs) ? std::cerr : std::cout;
     char figures[256];
-    std::snprintf(figures, sizeof figures,
-                  "%.3f s; SD energy %.6g (unconstrained %.6g); %d flips after moving the constraints, %d remesh round(s)",
-                  result.seconds, result.energy, result.initial_energy, result.flips_after_move, result.remesh_rounds);
-    summary << (result.success ? "success" : "FAILED") << ": " << result.message << "\n" << figures << "\n";
+    std::snprintf(figures, sizeof figures, "%.3f s; SD energy %.6g (unconstrained %.6g); ", result.seconds,
+                  result.energy, result.initial_energy);
+    std::string moved = "constraints never moved (stopped before step 4)";  // flips_after_move < 0
+    if (result.flips_after_move >= 0)
+      moved = std::to_string(result.flips_after_move) + " flips after moving the constraints";
+    summary << (result.success ? "success" : "FAILED") << ": " << result.message << "\n"
+            << figures << moved << ", " << result.remesh_rounds << " remesh round(s)\n";
     summary << "wrote " << output;
     for (const auto& extra : {report, svg})
       if (!extra.empty()) summary << ", " << extra;
