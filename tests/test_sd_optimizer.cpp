@@ -297,6 +297,22 @@ TEST_CASE("each method converges on the developable cylinder", "[sd_optimizer]")
   }
 }
 
+TEST_CASE("tolerance 0 stops once a step lowers nothing, not at the iteration cap", "[sd_optimizer]") {
+  // The line search accepts a step that changes nothing (rounding), whose decrease, 0, is not
+  // below a tolerance of 0: before, such a run went on to max_iterations.
+  const MeshData mesh = read_mesh(std::string(INJECTIVE_PARAM_TEST_DATA_DIR) + "/grid.obj");
+  Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F), converged = UV;
+  SdOptions options;
+  const double at_default = minimize_symmetric_dirichlet(mesh.V, mesh.F, converged, {}, options).energy_after;
+  options.relative_tolerance = 0;
+  options.max_iterations = 100000;
+  const StageStats stats = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {}, options);
+  INFO(stats.iterations << " iterations");
+  CHECK(stats.iterations < 1000);
+  CHECK(non_increasing(stats.history, stats.energy_before));
+  CHECK(stats.energy_after <= at_default);
+}
+
 TEST_CASE("refined scaffold: interior scaffold vertices are unknowns too", "[sd_optimizer]") {
   const MeshData mesh = read_mesh(data_path("saddle.obj"));
   Eigen::MatrixX2d UV = tutte_embedding(mesh.V, mesh.F);

@@ -312,8 +312,8 @@ struct SdProfile {
 struct SdOptions {  // the measurements behind the defaults that are ours: docs/defaults.md
   SdMethod method = SdMethod::Hybrid;           // fastest in wall time on the examples ([.sd_bench])
   int max_iterations = 1000;                    // SCAF iterations (each rebuilds the scaffold)
-  double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old falls below this
-                                                // (ours: the SCAF paper runs a fixed count)
+  double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old is at most this; 0 = when
+                                                // a step lowers nothing (ours: the SCAF paper runs a fixed count)
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
@@ -893,7 +893,9 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
     const double decrease = (current.total - next.total) / current.total;
     const bool still_slim = options.method == SdMethod::Hybrid && method == SdMethod::Slim;
     const bool tolerance_applies = !still_slim && !pull;  // Hybrid: Newton gets its turn
-    const bool small = tolerance_applies && decrease < options.relative_tolerance;
+    // At tolerance 0, a step that lowered nothing (rounding: the line search accepts no change)
+    // is the end as well.
+    const bool small = tolerance_applies && !(decrease > options.relative_tolerance);
     const bool converged = small && !solver.last_from_cg;
     // A descent usually stops on the tolerance long before max_iterations: how far a full Newton
     // step's relative decrease has fallen toward the tolerance, on a log scale, tells better how
