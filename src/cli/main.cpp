@@ -326,16 +326,15 @@ int cmd_solve(int argc, char** argv) {
   if (options.time_limit_s > 0)
     options.time_limit_s = std::max(options.time_limit_s - ip::seconds_since(start), 1e-9);
 
-  // Progress only once a run has lasted a second, and then at most twice a second.
+  // Progress only once a run has lasted a second, and then at most twice a second, whatever the
+  // stage: attempts that fail fast change stage many times a second.
   auto last = start;
-  std::string last_stage;
   if (!args.has("--quiet"))
     options.progress = [&](const ip::Progress& p) {
       const auto now = std::chrono::steady_clock::now();
       const double elapsed = std::chrono::duration<double>(now - start).count();
-      if (elapsed < 1.0 || (p.stage == last_stage && now - last < std::chrono::milliseconds(500))) return;
+      if (elapsed < 1.0 || now - last < std::chrono::milliseconds(500)) return;
       last = now;
-      last_stage = p.stage;
       std::fprintf(stderr, "[%6.1fs] %-15s %3.0f%%", elapsed, p.stage.c_str(), 100 * p.fraction);
       if (p.attempt > 1) {
         if (p.stage == "sd_optimizer") std::fprintf(stderr, "   after attempt %d", p.attempt);
