@@ -351,7 +351,12 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
   const double extent = face_vertex_extent(V, F);
   if (!(extent >= kSmallestExtent)) {
     std::ostringstream s;
-    s << "the mesh's extent " << extent << " is below the supported range (>= 1e-25): scale it up";
+    s.precision(17);
+    if (extent == 0)  // scaling would not help
+      s << "every vertex of a face is at the same point (" << V(F(0, 0), 0) << ", " << V(F(0, 0), 1) << ", "
+        << V(F(0, 0), 2) << "): the mesh has no extent";
+    else
+      s << "the mesh's extent " << extent << " is below the supported range (>= 1e-25): scale it up";
     throw InputError(s.str());
   }
 

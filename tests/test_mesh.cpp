@@ -197,6 +197,10 @@ TEST_CASE("validate_disk_mesh names bad vertices and faces", "[mesh]") {
     Eigen::MatrixXd W(10, 3);
     W << 1e-26 * V, Eigen::RowVector3d(1, 1, 1);
     REQUIRE_THROWS_WITH(validate_disk_mesh(W, F), Contains("extent"));
+    // Far from the origin every vertex rounds to one point: no scale would help, so none is asked.
+    const Eigen::MatrixXd far = (V.rowwise() + Eigen::RowVector3d(1e20, 1e20, 1e20)).eval();
+    REQUIRE_THROWS_WITH(validate_disk_mesh(far, F),
+                        Contains("every vertex of a face is at the same point (1e+20, 1e+20, 1e+20)") && !Contains("scale it up"));
   }
   SECTION("empty") {
     REQUIRE_THROWS_WITH(validate_disk_mesh(V, Eigen::MatrixXi(0, 3)), Contains("no faces"));
