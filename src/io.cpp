@@ -412,6 +412,7 @@ struct MeshBuilder {
 struct ObjCorner {
   long long vertex = 0;   // 1-based
   long long texture = 0;  // 1-based, 0 when absent
+  long long normal = 0;   // 1-based, 0 when absent; never read, only checked
 };
 
 struct ObjPolygon {
@@ -542,8 +543,8 @@ class ObjReader {
     if (slash1 == none) return result;
     const std::string_view texture = corner.substr(slash1 + 1, slash2 == none ? none : slash2 - slash1 - 1);
     if (!texture.empty()) result.texture = parse_index(texture, corner, num_texcoords(), "texture", where);
-    if (slash2 != none)  // the normal: checked for syntax, otherwise unused
-      parse_index(corner.substr(slash2 + 1), corner, num_normals_, "normal", where);
+    if (slash2 != none)  // the normal: checked, otherwise unused
+      result.normal = parse_index(corner.substr(slash2 + 1), corner, num_normals_, "normal", where);
     return result;
   }
 
@@ -573,8 +574,27 @@ class ObjReader {
       builder_.add_polygon(corners);
     }
     MeshData data = builder_.finish(path_);
-    if (options_.read_uv) data.UV = per_vertex_uv(data.warnings);
+    if (options_.read_uv) data.UV = per_vertex_uv(data.warnings);  // refuses a vt it does not have
+    if (const std::string missing = missing_references(); !missing.empty()) data.warnings.push_back(missing);
     return data;
+  }
+
+  // Texture coordinates (when not read) and normals are ignored, but a corner citing one the file
+  // does not have says the file is not what its writer meant: a warning, with the first such line.
+  std::string missing_references() const {
+    long long count = 0;
+    int first_line = 0;
+    for (const ObjPolygon& polygon : polygons_)
+      for (size_t k = 0; k < polygon.num_corners; ++k) {
+        const ObjCorner& corner = corners_[polygon.first_corner + k];
+        if (corner.texture > num_texcoords() || corner.normal > num_normals_) {
+          if (count++ == 0) first_line = polygon.line;
+        }
+      }
+    if (count == 0) return "";
+    return path_ + ":" + std::to_string(first_line) + ": " + std::to_string(count) +
+           " face corner(s) cite a 'vt' or 'vn' the file does not have (" + std::to_string(num_texcoords()) +
+           " 'vt', " + std::to_string(num_normals_) + " 'vn' lines); ignored";
   }
 
   Eigen::MatrixX2d per_vertex_uv(std::vector<std::string>& warnings) const {

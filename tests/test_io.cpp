@@ -346,6 +346,14 @@ TEST_CASE("OBJ relative indices and v/t/n corner forms", "[io]") {
     REQUIRE_THROWS_WITH(read_mesh(dir.name("rgb.obj"), ReadOptions{true}),
                         Contains(":4: expected 2 coordinates after 'vt', found 1"));
   }
+  SECTION("... but a corner citing a vt or vn the file does not have is warned about") {
+    const std::string path = dir.file("cites.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\n"
+                                                   "f 1//1 2//1 3//1\nf 2/9/1 4/9/2 3//1\n");
+    const MeshData data = read_mesh(path);
+    CHECK(data.F.rows() == 2);
+    REQUIRE(data.warnings.size() == 1);
+    CHECK(data.warnings[0] == path + ":7: 2 face corner(s) cite a 'vt' or 'vn' the file does not have (0 'vt', 1 'vn' lines); ignored");
+  }
 }
 
 TEST_CASE("OBJ ignores grouping and lines, warns once about unknown keywords", "[io]") {
