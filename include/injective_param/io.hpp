@@ -8,7 +8,8 @@
 //                            whose fan folds nothing (a warning says how many). NaN/inf coordinates, face indices
 //                            out of range, faces with < 3 corners or a repeated corner are errors.
 //                            OBJ: v/vt/f with a, a/t, a/t/n, a//n and negative indices; vn, g, o,
-//                            s, l, usemtl, mtllib ignored, other keywords ignored with a warning.
+//                            s, l, usemtl, mtllib ignored, other keywords ignored with a warning,
+//                            as are corners citing a vt or vn the file does not have.
 //                            OFF: [ST][C][N]OFF, ASCII. PLY: ascii, binary little/big endian, any
 //                            scalar type for x y z (ASCII numbers are taken as written, binary
 //                            float is widened exactly), face list vertex_indices / vertex_index.
