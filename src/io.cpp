@@ -717,10 +717,9 @@ class OffReader {
     }
     MeshData data = builder.finish(path_);
     if (long_vertex_lines_ > 0)
-      data.warnings.push_back(path_ + ": " + std::to_string(long_vertex_lines_) +
-                              " vertex line(s) with more than 3 values, though the header 'OFF' declares no colour, "
-                              "normal or texture coordinate; only the first 3 are read (first: line " +
-                              std::to_string(first_long_vertex_line_) + ")");
+      data.warnings.push_back(path_ + ": " + long_vertex_text() +
+                              ", though the header 'OFF' declares no colour, normal or texture coordinate; only "
+                              "the first 3 are read");
     if (long_face_lines_ > 0)
       data.warnings.push_back(path_ + ": " + long_face_text() + "; only the corners are read");
     if (next_content_line(lines))
@@ -740,9 +739,17 @@ class OffReader {
   }
 
   [[noreturn]] void truncated(const LineReader& lines, int found, int expected, const char* what) const {
+    // Lines holding more than one element explain a file that ends early: say which.
     fail(path_, "expected " + std::to_string(expected) + " " + what + ", found " + std::to_string(found) +
                     ": file ends at line " + std::to_string(lines.line_number()) +
+                    (long_vertex_lines_ > 0 ? "; " + long_vertex_text() + ", though OFF has one vertex per line"
+                                            : "") +
                     (long_face_lines_ > 0 ? "; " + long_face_text() : ""));
+  }
+
+  std::string long_vertex_text() const {
+    return std::to_string(long_vertex_lines_) + " vertex line(s) with more than 3 values (first: line " +
+           std::to_string(first_long_vertex_line_) + ")";
   }
 
   // The face lines whose values after the corners are no colour, as a message.
