@@ -328,6 +328,8 @@ struct MeshBuilder {
   std::vector<double> coords;  // 3 per vertex
   std::vector<int> triangles;  // 3 per triangle
   int polygons_fanned = 0;
+  std::vector<int> source_face, source_line;  // per triangle (MeshData's, kept when polygons are fanned)
+  int num_faces = 0;                          // of the file, so far
 
   int num_vertices() const { return static_cast<int>(coords.size() / 3); }
 
@@ -352,7 +354,7 @@ struct MeshBuilder {
   // refuse: then around the first corner whose fan turns every triangle the polygon's way (its
   // Newell normal), so that this choice at least folds nothing. Only once the corners' vertices
   // are read (a PLY may list its faces first).
-  void add_polygon(const std::vector<int>& corners) {
+  void add_polygon(const std::vector<int>& corners, int line) {
     const size_t n = corners.size();
     size_t apex = 0;
     if (n > 3) {
@@ -361,8 +363,12 @@ struct MeshBuilder {
           std::all_of(corners.begin(), corners.end(), [&](int corner) { return corner < num_vertices(); });
       if (points_read) apex = fan_apex(corners);
     }
-    for (size_t k = 1; k + 1 < n; ++k)
+    for (size_t k = 1; k + 1 < n; ++k) {
       triangles.insert(triangles.end(), {corners[apex], corners[(apex + k) % n], corners[(apex + k + 1) % n]});
+      source_face.push_back(num_faces);
+      source_line.push_back(line);
+    }
+    ++num_faces;
   }
 
   size_t fan_apex(const std::vector<int>& corners) const {
@@ -397,9 +403,12 @@ struct MeshBuilder {
     MeshData data;
     data.V = Eigen::Map<const RowsOf3d>(coords.data(), num_vertices(), 3);
     data.F = Eigen::Map<const RowsOf3i>(triangles.data(), static_cast<Eigen::Index>(triangles.size() / 3), 3);
-    if (polygons_fanned > 0)
+    if (polygons_fanned > 0) {
       data.warnings.push_back(path + ": " + std::to_string(polygons_fanned) +
                               " polygons with more than 3 corners were fan-triangulated");
+      data.source_face = source_face;
+      data.source_line = source_line;
+    }
     return data;
   }
 };
@@ -571,7 +580,7 @@ class ObjReader {
         corners.push_back(static_cast<int>(corner.vertex - 1));
       }
       check_distinct_corners(corners, where, 1);
-      builder_.add_polygon(corners);
+      builder_.add_polygon(corners, polygon.line);
     }
     MeshData data = builder_.finish(path_);
     if (options_.read_uv) data.UV = per_vertex_uv(data.warnings);  // refuses a vt it does not have
@@ -713,7 +722,7 @@ class OffReader {
     for (int f = 0; f < num_faces_; ++f) {
       if (!next_content_line(lines)) truncated(lines, f, num_faces_, "faces");
       read_face(at_line(path_, lines.line_number()), corners);
-      builder.add_polygon(corners);
+      builder.add_polygon(corners, lines.line_number());
     }
     MeshData data = builder.finish(path_);
     if (long_vertex_lines_ > 0)
@@ -1209,7 +1218,7 @@ class PlyReader {
         corners_.push_back(static_cast<int>(vertex));
       }
       check_distinct_corners(corners_, values.where(), 0);
-      builder_.add_polygon(corners_);
+      builder_.add_polygon(corners_, values.where().line);
     }
   }
 

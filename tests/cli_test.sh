@@ -316,6 +316,11 @@ bad_mesh twice.obj "face 2 \(repeats face 0\)" "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1
 printf 'ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n3 1 3 2\n' >"$TMP/under.ply"
 expect 0 "^warning: .*under.ply:15: content after the header's last element ignored" -- "$CLI" info "$TMP/under.ply"
 bad_mesh format2.ply ":3: a second 'format' line" "ply\nformat ascii 1.0\nformat binary_little_endian 1.0\nend_header\n"
+# After fan triangulation a face number counts triangles: the message says which file face it is.
+bad_mesh quads.obj "first face 5 \(vertices 1, 7, 4\) \[the polygons were fan-triangulated: face 5 is cut from the file's face 3 \(line 12\)\]" "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nv 2 1 0\nv 3 0 0\nv 1.5 0 0\nf 1 2 3 4\nf 2 5 6 3\nf 5 7 6\nf 2 8 5\n"
+printf 'ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 2 0\n4 0 1 2 3\n3 1 4 2\n' >"$TMP/quad.ply"
+printf '0 0 0\n1 0 1\n2 1 1\n' >"$TMP/quad_cw.txt"
+expect 1 "^error: .*quad_cw.txt: .*face 0.*clockwise.*\[the polygons were fan-triangulated: face 0 is cut from the file's face 0 \(line 15\)\]" -- "$CLI" solve "$TMP/quad.ply" "$TMP/quad_cw.txt" -o "$TMP/quad_out.obj"
 bad_mesh prop2.ply ":5: property 'x' of element 'vertex' is declared twice" "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float x\nend_header\n"
 
 summary cli_test

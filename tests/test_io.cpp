@@ -269,6 +269,12 @@ TEST_CASE("OBJ polygons are fan-triangulated with a warning", "[io]") {
   CHECK(data.F == expected);
   REQUIRE(data.warnings.size() == 1);
   CHECK_THAT(data.warnings[0], Contains("1 polygons with more than 3 corners were fan-triangulated"));
+  // Each triangle knows the file's face and line it comes from; a mesh of triangles needs no such map.
+  CHECK(data.source_face == std::vector<int>{0, 0, 1});
+  CHECK(data.source_line == std::vector<int>{6, 6, 7});
+  const MeshData triangles = read_mesh(dir.file("tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"));
+  CHECK(triangles.source_face.empty());
+  CHECK(triangles.source_line.empty());
 }
 
 TEST_CASE("A polygon with a straight angle is fanned around a corner whose fan has no flat triangle", "[io]") {

@@ -67,6 +67,9 @@ struct MeshData {
   Eigen::MatrixXi F;                 // m×3, file order, input orientation
   std::optional<Eigen::MatrixX2d> UV;  // n×2, set exactly when options.read_uv
   std::vector<std::string> warnings;   // e.g. polygons triangulated, unknown OBJ keywords
+  // When polygons were fan-triangulated, per face of F: the file's face it was cut from (0-based,
+  // in file order) and that face's line (0 in a binary PLY); empty when F is the file's faces.
+  std::vector<int> source_face, source_line;
 };
 
 struct ReadOptions {

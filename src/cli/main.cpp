@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <csignal>
@@ -173,6 +174,29 @@ void print_warnings(const std::vector<std::string>& warnings, const std::string&
   for (const auto& w : warnings) std::cerr << "warning: " << prefix << w << "\n";
 }
 
+// A check's message counts faces in F; after fan triangulation those are triangles, not the
+// file's faces: each "face N" it names is told as the file's face and line it was cut from.
+std::string with_file_faces(const std::string& message, const ip::MeshData& mesh) {
+  if (mesh.source_face.empty()) return message;
+  std::vector<long long> named;
+  for (std::size_t at = message.find("face "); at != std::string::npos; at = message.find("face ", at + 1)) {
+    std::size_t end = at + 5;
+    while (end < message.size() && std::isdigit(static_cast<unsigned char>(message[end]))) ++end;
+    if (end == at + 5 || end - at > 15) continue;
+    const long long f = std::stoll(message.substr(at + 5, end - at - 5));
+    if (f < static_cast<long long>(mesh.source_face.size()) && std::find(named.begin(), named.end(), f) == named.end())
+      named.push_back(f);
+  }
+  if (named.empty()) return message;
+  std::string notes;
+  for (const long long f : named) {
+    notes += (notes.empty() ? "" : "; ") + std::string("face ") + std::to_string(f) + " is cut from the file's face " +
+             std::to_string(mesh.source_face[f]);
+    if (mesh.source_line[f] > 0) notes += " (line " + std::to_string(mesh.source_line[f]) + ")";
+  }
+  return message + " [the polygons were fan-triangulated: " + notes + "]";
+}
+
 // Reads MESH and checks it is a usable disk; problems are reported with the file name.
 ip::MeshData load_disk_mesh(const std::string& path) {
   ip::MeshData data = ip::read_mesh(path);
@@ -180,7 +204,7 @@ ip::MeshData load_disk_mesh(const std::string& path) {
   try {
     print_warnings(ip::validate_disk_mesh(data.V, data.F), path + ": ");
   } catch (const ip::InputError& e) {
-    throw ip::InputError(path + ": " + e.what());
+    throw ip::InputError(path + ": " + with_file_faces(e.what(), data));
   }
   return data;
 }
@@ -193,7 +217,7 @@ ip::ConstraintMap load_constraints(const std::string& path, const ip::MeshData& 
     ip::validate_constraints(mesh.F, static_cast<int>(mesh.V.rows()), constraints);
     if (for_solve) ip::validate_layout_range(mesh.V, mesh.F, constraints);
   } catch (const ip::InputError& e) {
-    throw ip::InputError(path + ": " + e.what());
+    throw ip::InputError(path + ": " + with_file_faces(e.what(), mesh));
   }
   return constraints;
 }
@@ -387,7 +411,7 @@ int cmd_info(int argc, char** argv) {
   }
   std::cout << "\nEuler characteristic: " << t.euler_characteristic << "\n";
   if (!t.is_disk()) {
-    std::cout << "disk: no — " << t.why_not_disk() << "\n";
+    std::cout << "disk: no — " << with_file_faces(t.why_not_disk(), data) << "\n";
     return kExitSuccess;
   }
   std::cout << "disk: yes\n";
@@ -397,7 +421,7 @@ int cmd_info(int argc, char** argv) {
     ip::validate_disk_mesh(data.V, data.F);
     std::cout << "usable by solve: yes\n";
   } catch (const ip::InputError& e) {
-    std::cout << "usable by solve: no — " << e.what() << "\n";
+    std::cout << "usable by solve: no — " << with_file_faces(e.what(), data) << "\n";
   }
   return kExitSuccess;
 }
