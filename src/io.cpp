@@ -727,8 +727,8 @@ class OffReader {
     MeshData data = builder.finish(path_);
     if (long_vertex_lines_ > 0)
       data.warnings.push_back(path_ + ": " + long_vertex_text() +
-                              ", though the header 'OFF' declares no colour, normal or texture coordinate; only "
-                              "the first 3 are read");
+                              ", though the header (OFF, or none) declares no colour, normal or texture "
+                              "coordinate; only the first 3 are read");
     if (long_face_lines_ > 0)
       data.warnings.push_back(path_ + ": " + long_face_text() + "; only the corners are read");
     if (next_content_line(lines))
@@ -774,6 +774,7 @@ class OffReader {
     if (!next_content_line(lines)) fail(path_, "mesh has no vertices (the file is empty)");
     Location where = at_line(path_, lines.line_number());
     size_t first = 0;
+    plain_vertices_ = true;  // without a keyword too: nothing declares colours
     if (is_off_keyword(tokens_[0])) {
       first = 1;
       plain_vertices_ = tokens_[0] == "OFF";
@@ -840,7 +841,7 @@ class OffReader {
   const std::string& path_;
   int num_vertices_ = 0;
   int num_faces_ = 0;
-  bool plain_vertices_ = false;  // header 'OFF': vertex lines hold x y z only
+  bool plain_vertices_ = false;  // header 'OFF' or none: vertex lines hold x y z only
   int long_vertex_lines_ = 0, first_long_vertex_line_ = 0;
   int long_face_lines_ = 0, first_long_face_line_ = 0;
   long long first_long_face_extra_ = 0;

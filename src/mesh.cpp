@@ -354,7 +354,7 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
     s.precision(17);
     if (extent == 0)  // scaling would not help
       s << "every vertex of a face is at the same point (" << V(F(0, 0), 0) << ", " << V(F(0, 0), 1) << ", "
-        << V(F(0, 0), 2) << "): the mesh has no extent";
+        << V(F(0, 0), 2) << ") in double precision: the mesh has no extent";
     else
       s << "the mesh's extent " << extent << " is below the supported range (>= 1e-25): scale it up";
     throw InputError(s.str());

@@ -660,19 +660,18 @@ struct Pipeline {
     boundary_loop = analyze_topology(F, n).boundary_loops.front();
     mesh_rest = rest_shape(V, F);
 
-    // 1. init: an injective layout without constraints.
-    Eigen::MatrixX2d P0;
-    control.report("init", 0);
-    StageStats init = initial_layout(V, F, P0, options.init, exact_newton(), control);
-    result.initial_energy = symmetric_dirichlet(V, F, P0);
-    record(std::move(init));
-    reserve_time_for_verifying(P0);
-
-    // 2–5'.
-    Eigen::MatrixX2d UV;
+    Eigen::MatrixX2d P0, UV;
     int fewest = std::numeric_limits<int>::max();  // a failure returns the attempt that left the fewest flips
     int flips = 0;
     try {
+      // 1. init: an injective layout without constraints.
+      control.report("init", 0);
+      StageStats init = initial_layout(V, F, P0, options.init, exact_newton(), control);
+      result.initial_energy = symmetric_dirichlet(V, F, P0);
+      record(std::move(init));
+      reserve_time_for_verifying(P0);
+
+      // 2–5'.
       flips = constrain(P0, UV, fewest);
 
       // 1'. When every attempt fails, all of them again from P0s made by other inits.
@@ -688,9 +687,11 @@ struct Pipeline {
     } catch (const InputError& e) {
       // The input passed every check, so a stage refusing the layout it was handed is the solver
       // failing, not the input (a mesh whose features span more than double precision, once
-      // placed at the targets, can get two boundary vertices rounded to one point): an answer.
+      // placed at the targets, can get two boundary vertices rounded to one point): an answer,
+      // with the best layout so far. It ends the solve, the attempts still to come included.
       if (progress_threw) throw;
-      return finish(UV.rows() > 0 ? UV : P0, std::string("stopped, a stage could not go on: ") + e.what(), start);
+      const Eigen::MatrixX2d layout = UV.rows() > 0 ? UV : P0.rows() > 0 ? P0 : Eigen::MatrixX2d::Zero(n, 2);
+      return finish(layout, std::string("stopped, a stage could not go on: ") + e.what(), start);
     }
     if (flips > 0) {
       std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";

@@ -133,16 +133,18 @@ assert il > idef and el < e0, (il, idef, el, e0)
 print("ok")
 PY
 # Progress at most twice a second, also while failing attempts change stage many times a second
-# (the grid's fifth target far outside: 95 attempts, one second or more; 190 lines before).
+# (the grid's fifth target far outside: 95 attempts, on one thread 1.6-2.7 s on the machines we
+# run on; 163 lines in 1.7 s before). A machine fast enough to finish within a second would
+# show no line either way.
 printf '0 0 0\n2 1 0\n6 0 1\n8 1 1\n4 100 100\n' >"$TMP/far.txt"
-"$CLI" solve "$DATA/grid.obj" "$TMP/far.txt" -o "$TMP/far.obj" >"$TMP/far.out" 2>"$TMP/far.err"
+"$CLI" solve "$DATA/grid.obj" "$TMP/far.txt" -o "$TMP/far.obj" --threads 1 >"$TMP/far.out" 2>"$TMP/far.err"
 expect 0 "^ok$" -- python3 - "$TMP" <<'PY'
 import re, sys
 tmp = sys.argv[1]
 seconds = float(re.search(r"^([0-9.]+) s;", open(tmp + "/far.out").read(), re.M).group(1))
 lines = [l for l in open(tmp + "/far.err") if l.startswith("[")]
 assert len(lines) <= 2 * seconds + 1, (len(lines), seconds)
-assert seconds < 1.5 or lines, seconds  # a run that long reports
+assert seconds < 1.2 or lines, seconds  # a run that long reports
 print("ok")
 PY
 # One file under two spellings is still one file; an output that cannot be written is refused

@@ -695,6 +695,10 @@ TEST_CASE("OFF errors", "[io]") {
                                      Contains("(first: line 4)"));
     const std::string coloured = dir.file("c.off", "COFF\n3 1 0\n0 0 0 1 0 0 1\n1 0 0 1 0 0 1\n0 1 0 1 0 0 1\n3 0 1 2\n");
     CHECK(read_mesh(coloured).warnings.empty());
+    // So under no keyword at all.
+    const std::string bare = off("3 1 0\n0 0 0 5\n1 0 0\n0 1 0\n3 0 1 2\n");
+    REQUIRE(read_mesh(bare).warnings.size() == 1);
+    CHECK_THAT(read_mesh(bare).warnings[0], Contains(bare + ": 1 vertex line(s) with more than 3 values (first: line 2)"));
     // Two vertices on one line: a face line is then read as a vertex and the file ends early.
     const std::string packed = off("OFF\n4 2 0\n0 0 0 1 0 0\n0 1 0\n1 1 0\n3 0 1 3\n3 0 3 2\n");
     REQUIRE_THROWS_WITH(read_mesh(packed), Contains(packed + ": expected 2 faces, found 1: file ends at line 7; 2 vertex "

@@ -311,6 +311,13 @@ TEST_CASE("tolerance 0 stops once a step lowers nothing, not at the iteration ca
   CHECK(stats.iterations < 1000);
   CHECK(non_increasing(stats.history, stats.energy_before));
   CHECK(stats.energy_after <= at_default);
+  // Likewise Hybrid's switch at 0: SLIM hands over once a step lowers nothing (it never did).
+  options.hybrid_switch = 0;
+  options.relative_tolerance = SdOptions{}.relative_tolerance;
+  UV = tutte_embedding(mesh.V, mesh.F);
+  const StageStats hybrid = minimize_symmetric_dirichlet(mesh.V, mesh.F, UV, {}, options);
+  INFO("hybrid_switch 0: " << hybrid.iterations << " iterations");
+  CHECK(hybrid.iterations < 1000);
 }
 
 TEST_CASE("refined scaffold: interior scaffold vertices are unknowns too", "[sd_optimizer]") {

@@ -123,7 +123,8 @@ struct Result {
                                // benchmark's 27 failures at cf25137 they held every flip left in P
   std::vector<StageStats> stages;  // in pipeline order; flip_removal/remesh once per round
   int remesh_rounds = 0;
-  int flips_after_move = -1;   // flipped or degenerate triangles of P ∪ S after step 4
+  int flips_after_move = -1;   // flipped or degenerate triangles of P ∪ S after step 4; -1 when
+                               // the solve stopped before it
   double initial_energy = 0;   // SD energy of the unconstrained P0
   double energy = 0;           // SD energy of uv
   double seconds = 0;

@@ -132,7 +132,8 @@ inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixX
 //               A layout with a flipped or degenerate face is returned untouched (0 iterations).
 //               build_scaffold throws InputError if the boundary of UV is not simple.
 //       fixed   vertex ids that keep their exact bits (constraints); empty = free boundary, in
-//               which case UV is first scaled about its centroid by the optimal uniform factor.
+//               which case UV is first scaled about its centroid by the optimal uniform factor
+//               (and its centroid moved to the origin when in place it would keep too few bits).
 //       stats   history: mesh energy (symmetric_dirichlet's value) after each iteration;
 //               energy_before/after likewise; flips_before/after: faces of P whose exact signed
 //               area is <= 0; stopped_by_time when control expired.
@@ -141,7 +142,7 @@ inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixX
 //   λ = opts.scaffold_weight · E_mesh / |S| (rest shape = the scaffold face as built), takes a
 //   Newton-type step on P ∪ S with `fixed` and the box eliminated (opts.method), and a line search
 //   that never leaves the flip-free set (start at min(1, 0.8·max_flip_free_step), Armijo
-//   backtracking on mesh + scaffold energy). Stops when Φ's relative decrease is below
+//   backtracking on mesh + scaffold energy). Stops when Φ's relative decrease is at most
 //   opts.relative_tolerance, after opts.max_iterations, or when control expires.
 //
 //   stats = pull_to_targets(V, F, UV, targets, strength, tolerance, opts, control)
@@ -296,7 +297,7 @@ inline Eigen::Matrix<double, 4, 6> jacobian_operator(const Eigen::Matrix2d& inve
 enum class SdMethod {
   ProjectedNewton,  // exact Hessian, negative twist mode clamped (Smith, de Goes, Kim 2019)
   Slim,             // SLIM's reweighted proxy (Rabinovich et al. 2017), SCAF's original solver
-  Hybrid,           // SLIM until a step lowers Φ by less than hybrid_switch, then projected Newton
+  Hybrid,           // SLIM until a step lowers Φ by hybrid_switch or less, then projected Newton
 };
 
 // Optional sink for per-phase wall time (seconds, accumulated), for benchmarks.
@@ -316,7 +317,7 @@ struct SdOptions {  // the measurements behind the defaults that are ours: docs/
                                                 // a step lowers nothing (ours: the SCAF paper runs a fixed count)
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
-  double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by less (relative)
+  double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by this or less (relative)
   int pcg_iterations = 20;                      // CG steps per direction, preconditioned by the last factor,
                                                 // before factoring anew; 0 = exact Newton (ours; solve()
                                                 // uses it in step 7 only, see Options::sd)
@@ -907,7 +908,7 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
       fraction = std::max(fraction, std::min(0.99, std::log(decrease) / std::log(options.relative_tolerance)));
     reported = std::max(reported, converged ? 1.0 : fraction);
     control.report(stage, reported);
-    if (still_slim && decrease < options.hybrid_switch) {
+    if (still_slim && !(decrease > options.hybrid_switch)) {  // at 0: once a SLIM step lowers nothing
       method = SdMethod::ProjectedNewton;
       solver.refactor_next = true;  // a factor of SLIM's proxy preconditions the Hessian poorly
     }

@@ -76,7 +76,7 @@ const char* kSolveHelp =
     "  --init-iterations K    SCAF iterations of the initial layout (default 5): -1 to\n"
     "                         convergence (at most 1000), 0 = Tutte only\n"
     "  --sd-tolerance T       the final distortion descent stops at the first iteration that\n"
-    "                         lowers the energy by less than T, relative (default 1e-4); a\n"
+    "                         lowers the energy by T or less, relative (default 1e-4); a\n"
     "                         smaller T often finds a lower energy after a plateau, slower;\n"
     "                         0 stops only when no step lowers the energy, or after N\n"
     "  --sd-iterations N      at most N iterations of that descent (default 1000; 0 = none)\n"
@@ -180,6 +180,7 @@ std::string with_file_faces(const std::string& message, const ip::MeshData& mesh
   if (mesh.source_face.empty()) return message;
   std::vector<long long> named;
   for (std::size_t at = message.find("face "); at != std::string::npos; at = message.find("face ", at + 1)) {
+    if (at > 0 && std::isalpha(static_cast<unsigned char>(message[at - 1]))) continue;  // "surface 3"
     std::size_t end = at + 5;
     while (end < message.size() && std::isdigit(static_cast<unsigned char>(message[end]))) ++end;
     if (end == at + 5 || end - at > 15) continue;
@@ -379,7 +380,7 @@ int cmd_solve(int argc, char** argv) {
     std::string moved = "constraints never moved (stopped before step 4)";  // flips_after_move < 0
     if (result.flips_after_move >= 0)
       moved = std::to_string(result.flips_after_move) + " flips after moving the constraints";
-    summary << (result.success ? "success" : "FAILED") << ": " << result.message << "\n"
+    summary << (result.success ? "success" : "FAILED") << ": " << with_file_faces(result.message, mesh) << "\n"
             << figures << moved << ", " << result.remesh_rounds << " remesh round(s)\n";
     summary << "wrote " << output;
     for (const auto& extra : {report, svg})
