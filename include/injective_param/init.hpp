@@ -43,7 +43,9 @@ struct InitOptions {
   TutteOptions tutte;
   // Free-boundary SCAF iterations after Tutte: -1 = to convergence (relative_tolerance, at most
   // 1000 iterations, whatever SdOptions::max_iterations says), 0 = Tutte only. The final energy
-  // does not depend on it (as the paper found), 5 was fastest end to end (docs/defaults.md).
+  // does not depend on it (as the paper found), 5 was fastest end to end (docs/defaults.md),
+  // except with fewer than two constraints: nothing then scales Tutte's unit circle to the mesh,
+  // and step 7 grows or shrinks it slowly (a 1e-8 mesh with one constraint ends at energy 1e13).
   int scaf_iterations = 5;
   // Its stop on a small decrease, finer than step 7's (SdOptions::relative_tolerance): P0 is
   // where every later stage starts, and which cases end certified is chaotic in it.
