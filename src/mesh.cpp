@@ -88,6 +88,8 @@ void check_shapes(const Eigen::MatrixXd* V, const Eigen::MatrixXi& F, int num_ve
 
 Mesh build_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   check_shapes(&V, F, static_cast<int>(V.rows()));
+  for (Eigen::Index i = 0; i < V.rows(); ++i)
+    if (!V.row(i).allFinite()) throw InputError("vertex " + std::to_string(i) + " has a non-finite coordinate");
   Mesh mesh;
   mesh.reserve(V.rows(), 3 * F.rows(), F.rows());
   // OpenMesh prints "complex edge" for each refused face; we throw a better message instead.
@@ -188,7 +190,11 @@ void set_texcoords(Mesh& mesh, const Eigen::MatrixX2d& UV) {
     mesh.set_texcoord2D(vh, Mesh::TexCoord2D(UV(vh.idx(), 0), UV(vh.idx(), 1)));
 }
 
+void check_faces(const Eigen::MatrixXi& F, int num_vertices) { check_faces(F, num_vertices, false); }
+
 std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices) {
+  if (num_vertices < 0) throw InputError("vertices_in_faces: negative vertex count " + std::to_string(num_vertices));
+  if (F.rows() > 0 && F.cols() != 3) throw InputError("face matrix must have 3 columns, has " + std::to_string(F.cols()));
   std::vector<bool> in_faces(num_vertices, false);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int c = 0; c < 3; ++c)
@@ -383,6 +389,7 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
 }
 
 void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const ConstraintMap& constraints) {
+  check_faces(F, num_vertices, false);
   using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_2;
   for (const auto& [v, target] : constraints) {
     if (v < 0 || v >= num_vertices)
@@ -462,6 +469,13 @@ void validate_target_span(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, co
 }  // namespace
 
 void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
+  // What it measures must be there: validate_disk_mesh and validate_constraints come first.
+  check_shapes(&V, F, static_cast<int>(V.rows()));
+  if (!V.allFinite()) throw InputError("validate_layout_range: V has a non-finite coordinate (validate_disk_mesh first)");
+  for (const auto& [v, target] : constraints)
+    if (v < 0 || v >= V.rows() || !target.allFinite())
+      throw InputError("validate_layout_range: the constraint of vertex " + std::to_string(v) +
+                       " is out of range or not finite (validate_constraints first)");
   validate_target_span(V, F, constraints);
   // A face constrained counter-clockwise but flat to rounding: its distortion would overflow.
   std::array<Eigen::Vector2d, 3> t;

@@ -22,6 +22,10 @@ PullPath::PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<E
   if (from.size() != to.size())
     throw InputError("PullPath: " + std::to_string(from.size()) + " start points but " +
                      std::to_string(to.size()) + " end points");
+  for (std::size_t i = 0; i < from.size(); ++i)
+    if (!within_working_range(from[i]) || !within_working_range(to[i]))
+      throw InputError("PullPath: point " + std::to_string(i) +
+                       " is not finite or beyond the supported range (|u|, |v| <= 1e100)");
   if (from.size() < 3) return;
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;  // index into from/to
@@ -88,6 +92,7 @@ PullPath::PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<E
 }
 
 std::vector<Eigen::Vector2d> PullPath::at(double t) const {
+  if (!(t >= 0 && t <= 1)) throw InputError("PullPath::at: t must be in [0, 1], got " + std::to_string(t));
   const int k = static_cast<int>(from_.size());
   std::vector<Eigen::Vector2d> x(k);
   if (triangles_.empty()) {

@@ -297,18 +297,22 @@ class Remesher {
 
 void validate_options(const RemeshOptions& options, const std::string& name) {
   const auto finite = [](double x) { return std::isfinite(x); };
-  require_option(options.smoothing_passes >= 0, name + ".smoothing_passes", "must be >= 0", options.smoothing_passes);
-  require_option(options.iterations >= 0, name + ".iterations", "must be >= 0", options.iterations);
+  // Upper bounds keep a typo from running for hours or filling memory (a round is O(|S|) and does
+  // not stop early; S may grow to max_faces_factor times its size).
+  require_option(options.smoothing_passes >= 0 && options.smoothing_passes <= 1000, name + ".smoothing_passes",
+                 "must be in [0, 1000]", options.smoothing_passes);
+  require_option(options.iterations >= 0 && options.iterations <= 1000, name + ".iterations", "must be in [0, 1000]",
+                 options.iterations);
   require_option(finite(options.split_ratio) && options.split_ratio > 0, name + ".split_ratio", "must be finite and > 0",
                  options.split_ratio);
   require_option(finite(options.collapse_ratio) && options.collapse_ratio >= 0, name + ".collapse_ratio",
                  "must be finite and >= 0", options.collapse_ratio);
-  require_option(finite(options.max_faces_factor) && options.max_faces_factor > 0, name + ".max_faces_factor",
-                 "must be finite and > 0", options.max_faces_factor);
+  require_option(options.max_faces_factor > 0 && options.max_faces_factor <= 100, name + ".max_faces_factor",
+                 "must be in (0, 100]", options.max_faces_factor);
   require_option(finite(options.growth) && options.growth >= 1, name + ".growth", "must be finite and >= 1",
                  options.growth);
-  require_option(options.iteration_smoothing_passes >= 0, name + ".iteration_smoothing_passes", "must be >= 0",
-                 options.iteration_smoothing_passes);
+  require_option(options.iteration_smoothing_passes >= 0 && options.iteration_smoothing_passes <= 1000,
+                 name + ".iteration_smoothing_passes", "must be in [0, 1000]", options.iteration_smoothing_passes);
 }
 
 StageStats remesh_scaffold(const Eigen::MatrixX2d& UV, Scaffold& S, const RemeshOptions& options,

@@ -720,6 +720,9 @@ void validate_solve_options(const Options& options) {
   validate_options(options.flips, "Options::flips");
   validate_options(options.remesh, "Options::remesh");
   validate_options(options.sd, "Options::sd");
+  // Attempts on several threads would add into one SdProfile at once.
+  require_option(options.sd.profile == nullptr || options.threads == 1, "Options::threads",
+                 "must be 1 when Options::sd.profile is set", options.threads);
   require_option(options.max_remesh_rounds >= 0, "Options::max_remesh_rounds", "must be 0 or more",
                  options.max_remesh_rounds);
   require_option(options.remesh_stall_rounds >= 0, "Options::remesh_stall_rounds", "must be 0 (never) or more",

@@ -458,6 +458,14 @@ TEST_CASE("remove_flips rejects malformed input", "[flip_removal]") {
   CHECK_THROWS_AS(remove_flips(g.F.topRows(3), rest, X, g.fixed), InputError);
   X(5, 0) = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_AS(remove_flips(g.F, rest, X, g.fixed), InputError);
+  X = 1e160 * g.X;  // finite, but its least squares overflowed into a non-finite "best" layout
+  CHECK_THROWS_WITH(remove_flips(g.F, rest, X, g.fixed), Catch::Contains("beyond the supported range"));
+  RestShape short_rest = rest;
+  short_rest.inverse_edges.pop_back();
+  X = g.X;
+  CHECK_THROWS_WITH(remove_flips(g.F, short_rest, X, g.fixed),
+                    Catch::Contains("rest shape has " + std::to_string(g.F.rows()) + " areas and " +
+                                    std::to_string(g.F.rows() - 1) + " inverse edge matrices"));
   X = g.X;
   FlipRemovalOptions options;
   options.distortion_bound = 0.5;

@@ -230,6 +230,15 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
   grid3(V, F);
   ConstraintMap ok{{0, {0, 0}}, {1, {1, 0}}, {4, {1, 1}}};  // face 0 = (0, 1, 4), CCW targets
   CHECK_NOTHROW(validate_constraints(F, 9, ok));
+  // The shapes it reads, checked before reading them (a 2-column F was read past its end).
+  CHECK_THROWS_WITH(validate_constraints(F.leftCols(2), 9, ok), Contains("3 columns"));
+  CHECK_THROWS_WITH(validate_constraints(F, 4, ok), Contains("out of range"));
+  CHECK_THROWS_WITH(validate_layout_range(V.leftCols(2), F, ok), Contains("3 columns"));
+  CHECK_THROWS_WITH(vertices_in_faces(F, -1), Contains("negative vertex count"));
+  CHECK_THROWS_WITH(vertices_in_faces(F.leftCols(2), 9), Contains("3 columns"));
+  Eigen::MatrixXd holed = V;
+  holed(1, 0) = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(build_mesh(holed, F), Contains("vertex 1 has a non-finite coordinate"));
 
   ConstraintMap cw{{0, {0, 0}}, {1, {1, 1}}, {4, {1, 0}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, cw), Contains("face 0") && Contains("clockwise"));

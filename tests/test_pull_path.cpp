@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 using namespace injective_param;
 
@@ -71,4 +72,17 @@ TEST_CASE("PullPath: two points, points on a line or coinciding start points mov
   CHECK((line.at(0.25)[2] - Eigen::Vector2d(2, 0.25)).norm() < 1e-12);
   const PullPath twice({{0, 0}, {1, 0}, {0, 1}, {1, 0}}, {{0, 0}, {2, 0}, {0, 1}, {3, 0}});
   CHECK((twice.at(0.5)[3] - Eigen::Vector2d(2, 0)).norm() < 1e-12);
+}
+
+TEST_CASE("PullPath refuses points that are not finite, and times outside [0, 1]", "[pull_path]") {
+  const std::vector<Eigen::Vector2d> from{{0, 0}, {1, 0}, {0, 1}}, to{{1, 1}, {0, 1}, {1, 0}};
+  std::vector<Eigen::Vector2d> bad = to;
+  bad[1].x() = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(PullPath(from, bad), Catch::Contains("point 1 is not finite"));
+  bad[1].x() = 1e300;  // finite, but its squares overflow
+  CHECK_THROWS_WITH(PullPath(from, bad), Catch::Contains("supported range"));
+  const PullPath path(from, to);
+  CHECK_THROWS_WITH(path.at(5), Catch::Contains("t must be in [0, 1]"));
+  CHECK_THROWS_WITH(path.at(std::numeric_limits<double>::quiet_NaN()), Catch::Contains("t must be in [0, 1]"));
+  CHECK(path.at(1)[0] == to[0]);
 }

@@ -479,6 +479,13 @@ TEST_CASE("remesh rejects bad options and leaves a non-finite layout alone", "[r
   bad = {};
   bad.growth = 0.5;
   CHECK_THROWS_AS(remesh_scaffold(fx.UV, fx.S, bad), InputError);
+  // Bounds against hours of rounds or a scaffold grown past memory.
+  bad = {};
+  bad.iterations = std::numeric_limits<int>::max();
+  CHECK_THROWS_WITH(remesh_scaffold(fx.UV, fx.S, bad), Catch::Contains("iterations must be in [0, 1000]"));
+  bad = {};
+  bad.max_faces_factor = 1e6;
+  CHECK_THROWS_WITH(remesh_scaffold(fx.UV, fx.S, bad), Catch::Contains("max_faces_factor must be in (0, 100]"));
   CHECK_THROWS_AS(remesh_scaffold(fx.UV.topRows(n - 1), fx.S), InputError);
 
   fx.UV(bnd(3), 0) = std::numeric_limits<double>::quiet_NaN();

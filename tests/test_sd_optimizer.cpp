@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <random>
 #include <string>
 #include <thread>
@@ -501,6 +502,23 @@ TEST_CASE("pull_to_targets and the SD optimizer refuse bad indices before using 
   F(0, 1) = n + 5;
   CHECK_THROWS_WITH(minimize_symmetric_dirichlet(c.mesh.V, F, c.UV, {}), Catch::Contains("out of range"));
   CHECK_THROWS_WITH(minimize_symmetric_dirichlet(c.mesh.V.leftCols(2), c.mesh.F, c.UV, {}), Catch::Contains("3 columns"));
+  // Values too: they returned NaN energies or 0 iterations without a word.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Eigen::MatrixXd V = c.mesh.V;
+  V(4, 2) = nan;
+  CHECK_THROWS_WITH(minimize_symmetric_dirichlet(V, c.mesh.F, c.UV, {}), Catch::Contains("non-finite"));
+  CHECK_THROWS_WITH(pull_to_targets(c.mesh.V, c.mesh.F, c.UV, ConstraintMap{{4, {nan, 1}}}, 1.0, 1e-6),
+                    Catch::Contains("target of vertex 4 is not finite"));
+  CHECK_THROWS_WITH(pull_to_targets(c.mesh.V, c.mesh.F, c.UV, c.targets, -5.0, 1e-6), Catch::Contains("strength"));
+  CHECK_THROWS_WITH(pull_to_targets(c.mesh.V, c.mesh.F, c.UV, c.targets, 1.0, nan), Catch::Contains("tolerance"));
+  // The free functions index V, UV and X by F: checked first.
+  CHECK_THROWS_WITH(rest_shape(c.mesh.V, F), Catch::Contains("out of range"));
+  CHECK_THROWS_WITH(rest_shape(Eigen::MatrixX2d(c.UV), F), Catch::Contains("out of range"));
+  CHECK_THROWS_WITH(symmetric_dirichlet(c.mesh.V, c.mesh.F, Eigen::MatrixX2d(c.UV.topRows(n - 1))),
+                    Catch::Contains("UV has " + std::to_string(n - 1) + " rows"));
+  CHECK_THROWS_WITH(symmetric_dirichlet(c.mesh.V, Eigen::MatrixXi(0, 3), c.UV), Catch::Contains("no faces"));
+  CHECK_THROWS_WITH(max_flip_free_step(F, c.UV, c.UV), Catch::Contains("out of range"));
+  CHECK_THROWS_WITH(max_flip_free_step(c.mesh.F, c.UV, Eigen::MatrixX2d(c.UV.topRows(2))), Catch::Contains("D has 2 rows"));
 }
 
 TEST_CASE("pull_to_targets drags free vertices toward their targets, injective throughout", "[sd_optimizer]") {

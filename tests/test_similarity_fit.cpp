@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <random>
 
 using namespace injective_param;
@@ -131,4 +132,11 @@ TEST_CASE("fit_similarity refuses a constrained vertex outside UV", "[similarity
   const Eigen::MatrixX2d UV = Eigen::MatrixX2d::Zero(3, 2);
   CHECK_THROWS_WITH(fit_similarity(UV, ConstraintMap{{3, {0, 0}}}), Catch::Contains("constrained vertex 3 out of range"));
   CHECK_THROWS_WITH(fit_similarity(UV, ConstraintMap{{-1, {0, 0}}}), Catch::Contains("constrained vertex -1 out of range"));
+  // A target or position that is not finite (or beyond 1e100, toward where the sums overflow) gave a NaN fit.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  CHECK_THROWS_WITH(fit_similarity(UV, ConstraintMap{{1, {nan, 0}}}), Catch::Contains("constrained vertex 1 is not finite"));
+  CHECK_THROWS_WITH(fit_similarity(UV, ConstraintMap{{1, {1e200, 0}}, {2, {0, 1}}}), Catch::Contains("supported range"));
+  Eigen::MatrixX2d holed = UV;
+  holed(2, 1) = nan;
+  CHECK_THROWS_WITH(fit_similarity(holed, ConstraintMap{{2, {0, 0}}}), Catch::Contains("constrained vertex 2"));
 }

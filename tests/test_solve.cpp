@@ -328,6 +328,16 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
     CHECK_THROWS_AS(solve(e.data.V, e.data.F, mirrored, throwing), InputError);
   }
 
+  // A profile sink is one struct: attempts on two threads would write it at once.
+  SdProfile profile;
+  Options profiled = options;
+  profiled.sd.profile = &profile;
+  profiled.threads = 0;
+  CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, profiled), Catch::Contains("must be 1 when Options::sd.profile is set"));
+  profiled.threads = 1;
+  CHECK_NOTHROW(solve(e.data.V, e.data.F, mirrored, profiled));
+  CHECK(profile.iterations > 0);
+
   // A list option's bad entry is named by its index.
   options.pull_strengths = {1, -2};
   CHECK_THROWS_WITH(solve(e.data.V, e.data.F, mirrored, options),

@@ -203,16 +203,19 @@ inline void validate(const Eigen::MatrixXi& F, const RestShape& rest, const Eige
   if (F.rows() > 0 && F.cols() != 3)
     throw InputError("remove_flips: F must have 3 columns, got " + std::to_string(F.cols()));
   if (rest.area.size() != F.rows() || static_cast<Eigen::Index>(rest.inverse_edges.size()) != F.rows())
-    throw InputError("remove_flips: rest shape has " + std::to_string(rest.area.size()) +
-                     " faces, F has " + std::to_string(F.rows()));
+    throw InputError("remove_flips: rest shape has " + std::to_string(rest.area.size()) + " areas and " +
+                     std::to_string(rest.inverse_edges.size()) + " inverse edge matrices, F has " +
+                     std::to_string(F.rows()) + " faces");
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
       const int v = F(f, c);
       if (v < 0 || v >= n)
         throw InputError("remove_flips: face " + std::to_string(f) + " has vertex " +
                          std::to_string(v) + ", out of range [0, " + std::to_string(n) + ")");
-      if (!std::isfinite(X(v, 0)) || !std::isfinite(X(v, 1)))
-        throw InputError("remove_flips: vertex " + std::to_string(v) + " has a non-finite position");
+      // Beyond it the least squares overflow (1e160 did).
+      if (!(std::abs(X(v, 0)) <= largest_working_coordinate && std::abs(X(v, 1)) <= largest_working_coordinate))
+        throw InputError("remove_flips: vertex " + std::to_string(v) + " has a position that is not finite or " +
+                         "beyond the supported range (|x|, |y| <= 1e100)");
       if (v == F(f, (c + 1) % 3))
         throw InputError("remove_flips: face " + std::to_string(f) + " repeats vertex " + std::to_string(v));
     }

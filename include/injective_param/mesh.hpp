@@ -4,7 +4,8 @@
 //   ConstraintMap    vertex index (file order, 0-based) -> target (u, v).
 //   build_mesh(V,F)  Mesh with vertex i = row i of V and face f = row f of F (orders preserved).
 //                    Throws InputError for a face that OpenMesh cannot add (non-manifold edge or
-//                    vertex, repeated corner, index out of range), naming the face and vertices.
+//                    vertex, repeated corner, index out of range), naming the face and vertices,
+//                    and for a non-finite coordinate.
 //   vertices/faces/texcoords(mesh)   n×3, m×3, n×2 matrices in mesh order. InputError for a mesh
 //                                    with deleted elements not yet garbage-collected (its indices
 //                                    have holes), and texcoords for a mesh without texcoords.
@@ -13,8 +14,10 @@
 //   analyze_topology(F, n)           boundary loops, Euler characteristic, components, repeated
 //                                    faces. InputError for an index outside [0, n) or an F that
 //                                    is not m×3.
+//   check_faces(F, n)                throws InputError unless F is m×3 (or empty) with every
+//                                    index in [0, n), naming the first face at fault.
 //   vertices_in_faces(F, n)          n flags: vertex v is a corner of some face (indices outside
-//                                    [0, n) are skipped).
+//                                    [0, n) are skipped; n < 0 or F not m×3: InputError).
 //   validate_disk_mesh(V, F)         throws InputError unless (V, F) is a usable disk: finite
 //                                    coordinates of magnitude <= 1e25, faces spanning >= 1e-25,
 //                                    manifold, one component, one boundary loop, χ = 1, no face
@@ -49,6 +52,14 @@ namespace injective_param {
 // The largest |coordinate| of a vertex and |u|, |v| of a target that are accepted (validate_disk_mesh,
 // validate_constraints; read_constraints names the line).
 inline constexpr double largest_coordinate = 1e25;
+// The largest |coordinate| the stages take from each other or from a direct caller (remove_flips,
+// fit_similarity, PullPath): past largest_coordinate, since a scaffold's box and a fitted layout
+// reach beyond the targets, and short of where the squares of differences overflow (1e154).
+inline constexpr double largest_working_coordinate = 1e100;
+template <class Vector>
+bool within_working_range(const Vector& x) {  // finite too (maxCoeff may pass over a NaN)
+  return x.allFinite() && x.cwiseAbs().maxCoeff() <= largest_working_coordinate;
+}
 
 struct MeshTraits : OpenMesh::DefaultTraits {
   using Point = OpenMesh::Vec3d;
@@ -94,6 +105,7 @@ struct Topology {
   std::string why_not_disk() const;  // empty when is_disk()
 };
 Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices);
+void check_faces(const Eigen::MatrixXi& F, int num_vertices);
 std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices);
 
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F);

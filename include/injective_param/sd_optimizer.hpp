@@ -44,6 +44,7 @@ inline RestShape rest_shape(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) 
   if (V.cols() != 3)
     throw InputError("rest_shape: V must have 3 columns, has " + std::to_string(V.cols()) +
                      " (pass a MatrixX2d for a 2D rest shape)");
+  check_faces(F, static_cast<int>(V.rows()));
   RestShape rest;
   rest.area.resize(F.rows());
   rest.inverse_edges.resize(F.rows());
@@ -65,6 +66,7 @@ inline RestShape rest_shape(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) 
 // The same for a 2D triangulation, rest = the current shape: its Jacobian starts at the identity
 // (scaffold faces "as built"). Area is unsigned so that a weight is never negative.
 inline RestShape rest_shape(const Eigen::MatrixX2d& X, const Eigen::MatrixXi& F) {
+  check_faces(F, static_cast<int>(X.rows()));
   RestShape rest;
   rest.area.resize(F.rows());
   rest.inverse_edges.resize(F.rows());
@@ -114,6 +116,9 @@ inline double symmetric_dirichlet(const RestShape& rest, const Eigen::MatrixXi& 
 
 inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                                   const Eigen::MatrixX2d& UV) {
+  if (UV.rows() != V.rows())
+    throw InputError("symmetric_dirichlet: UV has " + std::to_string(UV.rows()) + " rows, V " + std::to_string(V.rows()));
+  if (F.rows() == 0) throw InputError("symmetric_dirichlet: no faces");
   return symmetric_dirichlet(rest_shape(V, F), F, UV);
 }
 
@@ -192,6 +197,9 @@ inline double smallest_positive_root(double a, double b, double c) {
 // 0 when some triangle is already degenerate or flipped at X.
 inline double max_flip_free_step(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& X,
                                  const Eigen::MatrixX2d& D) {
+  check_faces(F, static_cast<int>(X.rows()));
+  if (D.rows() != X.rows())
+    throw InputError("max_flip_free_step: D has " + std::to_string(D.rows()) + " rows, X " + std::to_string(X.rows()));
   auto cross = [](const Eigen::RowVector2d& p, const Eigen::RowVector2d& q) {
     return p(0) * q(1) - p(1) * q(0);
   };
@@ -321,7 +329,7 @@ struct SdOptions {  // the measurements behind the defaults that are ours: docs/
   int pcg_iterations = 20;                      // CG steps per direction, preconditioned by the last factor,
                                                 // before factoring anew; 0 = exact Newton (ours; solve()
                                                 // uses it in step 7 only, see Options::sd)
-  SdProfile* profile = nullptr;                 // optional per-phase timings
+  SdProfile* profile = nullptr;                 // optional per-phase timings (solve(): threads = 1)
 };
 
 // Whether `method` is one of SdMethod's values (an int cast to it may be none).
@@ -756,9 +764,17 @@ inline StageStats scaf_loop(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, 
   validate_options(options, std::string(stage) + ": SdOptions");
   for (int v : fixed)
     if (v < 0 || v >= n) throw InputError("sd_optimizer: fixed vertex " + std::to_string(v) + " out of range");
-  if (pull)
-    for (const auto& [v, target] : *pull)
+  if (!V.allFinite() || !UV.allFinite()) throw InputError(std::string(stage) + ": V or UV has a non-finite entry");
+  if (pull) {
+    for (const auto& [v, target] : *pull) {
       if (v < 0 || v >= n) throw InputError("pull_to_targets: vertex " + std::to_string(v) + " out of range");
+      if (!target.allFinite()) throw InputError("pull_to_targets: the target of vertex " + std::to_string(v) + " is not finite");
+    }
+    require_option(pull_strength > 0 && std::isfinite(pull_strength), "pull_to_targets: strength",
+                   "must be positive and finite", pull_strength);
+    require_option(pull_tolerance >= 0 && std::isfinite(pull_tolerance), "pull_to_targets: tolerance",
+                   "must be finite and >= 0", pull_tolerance);
+  }
   const Topology topology = analyze_topology(F, n);
   if (!topology.is_disk()) throw InputError("sd_optimizer needs a disk: " + topology.why_not_disk());
   const std::vector<int>& loop = topology.boundary_loops.front();

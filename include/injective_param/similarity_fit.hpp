@@ -48,10 +48,14 @@ inline Similarity fit_similarity(const Eigen::MatrixX2d& UV, const ConstraintMap
   validate_options(options, "fit_similarity: SimilarityFitOptions");
   using C = std::complex<double>;
   Similarity T;
-  for (const auto& [v, target] : constraints)
+  for (const auto& [v, target] : constraints) {
     if (v < 0 || v >= UV.rows())
       throw InputError("fit_similarity: constrained vertex " + std::to_string(v) + " out of range (UV has " +
                        std::to_string(UV.rows()) + " rows)");
+    if (!within_working_range(target) || !within_working_range(UV.row(v)))
+      throw InputError("fit_similarity: the target or the position of constrained vertex " + std::to_string(v) +
+                       " is not finite or beyond the supported range (|u|, |v| <= 1e100)");
+  }
   if (constraints.empty()) return T;
   const double k = static_cast<double>(constraints.size());
   C z_mean = 0, w_mean = 0;
