@@ -74,14 +74,15 @@
 namespace injective_param {
 
 struct RemeshOptions {
-  int smoothing_passes = 10;          // initial smoothing sweeps (paper: 10)
-  int iterations = 10;                // split/collapse/flip/smooth rounds (paper: 10)
+  int smoothing_passes = 10;          // initial smoothing sweeps (paper: 10); 0–1000
+  int iterations = 10;                // split/collapse/flip/smooth rounds (paper: 10); 0–1000
   double split_ratio = 7.0 / 3;       // split edges longer than this × L (paper: 7L/3)
   double collapse_ratio = 2.0 / 5;    // collapse edges shorter than this × L (paper: 2L/5)
   double max_faces_factor = 4.0;      // cap = this × input face count: no long-edge split past it,
-                                      // and L grows while S is at it (our choice; paper: "if too large")
+                                      // and L grows while S is at it (our choice; paper: "if too
+                                      // large"); (0, 100]
   double growth = 1.2;                // factor applied to L per round while S is at the cap (our choice)
-  int iteration_smoothing_passes = 1; // smoothing sweeps at the end of each round (Botsch–Kobbelt: 1)
+  int iteration_smoothing_passes = 1; // smoothing sweeps at the end of each round (Botsch–Kobbelt: 1); 0–1000
 };
 
 StageStats remesh_scaffold(const Eigen::MatrixX2d& UV, Scaffold& S, const RemeshOptions& options = {},

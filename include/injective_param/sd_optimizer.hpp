@@ -129,8 +129,9 @@ inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixX
 //
 //   stats = minimize_symmetric_dirichlet(V, F, UV, fixed, opts, control)
 //       V, F    the disk mesh (3D rest shape). Throws InputError if it is not a disk, if F has an
-//               index out of range, if V is not n×3 with n = UV rows, if a fixed (or pulled) id
-//               is out of range, or if an option is (validate_options).
+//               index out of range, if V is not n×3 with n = UV rows, if V or UV is not finite,
+//               if a fixed (or pulled) id is out of range, or if an option is (validate_options;
+//               pull_to_targets: also a target that is not finite, a strength or tolerance).
 //       UV      n×2, globally injective on entry; on return a layout of lower (never higher)
 //               SD energy that is still globally injective (every accepted step leaves every
 //               triangle of P ∪ S positive under a certified floating-point orientation filter).
