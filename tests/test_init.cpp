@@ -81,6 +81,8 @@ TEST_CASE("Tutte mean-value weights stay finite at a corner of nearly 180 degree
   REQUIRE_THROWS_WITH(tutte_embedding(V, F), Catch::Contains("face 0") && Catch::Contains("straight angle at vertex 2"));
   V(2, 1) = std::nan("");  // not a straight angle: not a number
   REQUIRE_THROWS_WITH(tutte_embedding(V, F), Catch::Contains("vertex 2 is not finite"));
+  V(2, 1) = 0.5;  // nor a mesh beyond the supported range, whose products overflowed into "straight"
+  REQUIRE_THROWS_WITH(tutte_embedding(1e100 * V, F), Catch::Contains("vertex 1 is not finite or beyond the supported range"));
 }
 
 TEST_CASE("Tutte embedding of a non-disk is an input error", "[init]") {

@@ -73,8 +73,12 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
   const int n = static_cast<int>(V.rows());
   validate_options(options, "tutte_embedding: TutteOptions");  // another value would be taken as MeanValue
   if (V.cols() != 3) throw InputError("Tutte embedding: V must have 3 columns, has " + std::to_string(V.cols()));
-  for (Eigen::Index v = 0; v < V.rows(); ++v)  // its weights would otherwise call a NaN angle straight
-    if (!V.row(v).allFinite()) throw InputError("Tutte embedding: vertex " + std::to_string(v) + " is not finite");
+  // Its weights would otherwise call a NaN angle straight, and products of coordinates beyond the
+  // supported range overflow into one too (at 1e100: "a straight angle at vertex 0").
+  for (Eigen::Index v = 0; v < V.rows(); ++v)
+    if (!V.row(v).allFinite() || V.row(v).cwiseAbs().maxCoeff() > largest_coordinate)
+      throw InputError("Tutte embedding: vertex " + std::to_string(v) +
+                       " is not finite or beyond the supported range (|x| <= 1e25)");
   const Topology topology = analyze_topology(F, n);
   if (!topology.is_disk()) throw InputError("Tutte embedding needs a disk: " + topology.why_not_disk());
   const std::vector<int>& loop = topology.boundary_loops.front();
