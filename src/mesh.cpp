@@ -65,8 +65,12 @@ std::string face_string(const Eigen::MatrixXi& F, Eigen::Index f) {
 
 // F is m×3 (when not empty) and indexes [0, num_vertices), face by face: what any use of F
 // needs first. A mesh also needs each face's corners distinct; a topology does not.
-void check_faces(const Eigen::MatrixXi& F, int num_vertices, bool distinct_corners) {
+void check_face_columns(const Eigen::MatrixXi& F) {
   if (F.rows() > 0 && F.cols() != 3) throw InputError("face matrix must have 3 columns, has " + std::to_string(F.cols()));
+}
+
+void check_faces(const Eigen::MatrixXi& F, int num_vertices, bool distinct_corners) {
+  check_face_columns(F);
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
     for (int c = 0; c < 3; ++c)
       if (F(f, c) < 0 || F(f, c) >= num_vertices)
@@ -194,7 +198,7 @@ void check_faces(const Eigen::MatrixXi& F, int num_vertices) { check_faces(F, nu
 
 std::vector<bool> vertices_in_faces(const Eigen::MatrixXi& F, int num_vertices) {
   if (num_vertices < 0) throw InputError("vertices_in_faces: negative vertex count " + std::to_string(num_vertices));
-  if (F.rows() > 0 && F.cols() != 3) throw InputError("face matrix must have 3 columns, has " + std::to_string(F.cols()));
+  check_face_columns(F);
   std::vector<bool> in_faces(num_vertices, false);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int c = 0; c < 3; ++c)
@@ -344,7 +348,7 @@ bool turns_along(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen
 std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   check_shapes(&V, F, static_cast<int>(V.rows()));
   for (Eigen::Index i = 0; i < V.rows(); ++i)
-    if (!V.row(i).allFinite() || V.row(i).cwiseAbs().maxCoeff() > largest_coordinate) {
+    if (!within_range(V.row(i), largest_coordinate)) {
       std::ostringstream s;
       s.precision(17);
       s << "vertex " << i << " has a " << (V.row(i).allFinite() ? "coordinate beyond the supported range (|x| <= 1e25)" : "non-finite coordinate")

@@ -23,7 +23,7 @@ PullPath::PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<E
     throw InputError("PullPath: " + std::to_string(from.size()) + " start points but " +
                      std::to_string(to.size()) + " end points");
   for (std::size_t i = 0; i < from.size(); ++i)
-    if (!within_working_range(from[i]) || !within_working_range(to[i]))
+    if (!within_range(from[i], largest_working_coordinate) || !within_range(to[i], largest_working_coordinate))
       throw InputError("PullPath: point " + std::to_string(i) +
                        " is not finite or beyond the supported range (|u|, |v| <= 1e100)");
   if (from.size() < 3) return;

@@ -213,7 +213,7 @@ inline void validate(const Eigen::MatrixXi& F, const RestShape& rest, const Eige
         throw InputError("remove_flips: face " + std::to_string(f) + " has vertex " +
                          std::to_string(v) + ", out of range [0, " + std::to_string(n) + ")");
       // Beyond it the least squares overflow (1e160 did).
-      if (!(std::abs(X(v, 0)) <= largest_working_coordinate && std::abs(X(v, 1)) <= largest_working_coordinate))
+      if (!within_range(X.row(v), largest_working_coordinate))
         throw InputError("remove_flips: vertex " + std::to_string(v) + " has a position that is not finite or " +
                          "beyond the supported range (|x|, |y| <= 1e100)");
       if (v == F(f, (c + 1) % 3))

@@ -76,7 +76,7 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
   // Its weights would otherwise call a NaN angle straight, and products of coordinates beyond the
   // supported range overflow into one too (at 1e100: "a straight angle at vertex 0").
   for (Eigen::Index v = 0; v < V.rows(); ++v)
-    if (!V.row(v).allFinite() || V.row(v).cwiseAbs().maxCoeff() > largest_coordinate)
+    if (!within_range(V.row(v), largest_coordinate))
       throw InputError("Tutte embedding: vertex " + std::to_string(v) +
                        " is not finite or beyond the supported range (|x| <= 1e25)");
   const Topology topology = analyze_topology(F, n);

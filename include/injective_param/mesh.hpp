@@ -56,9 +56,10 @@ inline constexpr double largest_coordinate = 1e25;
 // fit_similarity, PullPath): past largest_coordinate, since a scaffold's box and a fitted layout
 // reach beyond the targets, and short of where the squares of differences overflow (1e154).
 inline constexpr double largest_working_coordinate = 1e100;
+// Every entry of x finite and of magnitude <= bound (allFinite first: maxCoeff may pass over a NaN).
 template <class Vector>
-bool within_working_range(const Vector& x) {  // finite too (maxCoeff may pass over a NaN)
-  return x.allFinite() && x.cwiseAbs().maxCoeff() <= largest_working_coordinate;
+bool within_range(const Vector& x, double bound) {
+  return x.allFinite() && x.cwiseAbs().maxCoeff() <= bound;
 }
 
 struct MeshTraits : OpenMesh::DefaultTraits {

@@ -52,7 +52,7 @@ inline Similarity fit_similarity(const Eigen::MatrixX2d& UV, const ConstraintMap
     if (v < 0 || v >= UV.rows())
       throw InputError("fit_similarity: constrained vertex " + std::to_string(v) + " out of range (UV has " +
                        std::to_string(UV.rows()) + " rows)");
-    if (!within_working_range(target) || !within_working_range(UV.row(v)))
+    if (!within_range(target, largest_working_coordinate) || !within_range(UV.row(v), largest_working_coordinate))
       throw InputError("fit_similarity: the target or the position of constrained vertex " + std::to_string(v) +
                        " is not finite or beyond the supported range (|u|, |v| <= 1e100)");
   }
