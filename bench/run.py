@@ -758,11 +758,16 @@ def met(flag):
     return {True: "met", False: "**missed**", None: "not measured"}[flag]
 
 
+# The subsets that are not the benchmark: their figures stay in their run directory (whose, and
+# the bench/README.md section that says so), and their summaries give no targets.
+KEPT_IN_RUN_DIRECTORY = {"heldout": ("the held-out set's", "Held-out set"), "sweep": ("the sweep's", "Sweep")}
+
+
 def headline(s):
     t = s["targets"]
     # The targets are the benchmark's: a held-out or sweep run reports its figures only, and has no
     # scaling set to fit a slope on.
-    benchmark = s.get("subset") not in ("heldout", "sweep")
+    benchmark = s.get("subset") not in KEPT_IN_RUN_DIRECTORY
 
     def target(text, flag):
         return f" (target {text}: {met(flag)})" if benchmark else ""
@@ -992,9 +997,8 @@ def replace_between_markers(path, text, name="bench"):
 
 def refusal_to_publish(info):
     """Why the run described by `info` (run_info.json's fields) may not go into the READMEs, or None."""
-    kept = {"heldout": ("the held-out set's", "Held-out set"), "sweep": ("the sweep's", "Sweep")}
-    if info.get("subset") in kept:
-        whose, section = kept[info["subset"]]
+    if info.get("subset") in KEPT_IN_RUN_DIRECTORY:
+        whose, section = KEPT_IN_RUN_DIRECTORY[info["subset"]]
         return f"{whose} figures stay in its run directory (bench/README.md, {section})"
     if info.get("filter") or info.get("max_vertices") is not None:
         return "a run restricted by --filter or --max-vertices is not its whole subset"
