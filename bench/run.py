@@ -538,8 +538,8 @@ def sha256(path):
     return make_corpus.sha256(path)
 
 
-TURN_RINGS = 4          # constrained vertices this many edges apart or closer count as a close pair
-TURN_HARD_DEGREES = 120  # ... and a pair whose joining vector turns more than this is "turned"
+# Upper ends of the summary's classes of hardest-pair stretch (hardest_pair); the last is open.
+STRETCH_CLASSES = (2, 4, 8, 16, 32)
 
 
 def read_obj_layout(path):
@@ -557,59 +557,71 @@ def read_obj_layout(path):
     return uv, faces
 
 
-def most_turned_close_pair(reference_path, constraints_path):
-    """Of the constrained vertices at most TURN_RINGS edges apart, the pair whose joining vector
-    turns the most from the reference layout to the targets: (a, b, edges, degrees), or None.
-    Two close vertices asked to trade places (a turn near 180°) must pass each other through the
-    few free vertices between them, which the fixed connectivity may not allow."""
-    uv, faces = read_obj_layout(reference_path)
+def read_targets(path):
+    """{vertex: (u, v)} of a constraints file."""
     targets = {}
-    with open(constraints_path) as f:
+    with open(path) as f:
         for line in f:
             fields = line.split("#")[0].split()
             if len(fields) == 3:
                 targets[int(fields[0])] = (float(fields[1]), float(fields[2]))
-    neighbours = {}
-    for face in faces:
-        for k in range(3):
-            neighbours.setdefault(face[k], set()).update((face[(k + 1) % 3], face[(k + 2) % 3]))
+    return targets
+
+
+def hardest_pair(reference, targets):
+    """(a, b, stretch) for the pair of constrained vertices whose offset the targets change the
+    most relative to their distance, after the similarity that best maps the reference layout
+    onto the targets (the solver fits one too): |(t_a - t_b) - s·R·(r_a - r_b)| / (s·|r_a - r_b|).
+    None for fewer than two constraints; 0 up to rounding for two, which a similarity meets
+    exactly. A pair that trades places scores 2; a close pair whose targets are many times its
+    distance apart asks much of the few free vertices between them while its neighbours are
+    held elsewhere."""
+    ids = sorted(targets)
+    if len(ids) < 2:
+        return None
+    r = [complex(*reference[v]) for v in ids]
+    t = [complex(*targets[v]) for v in ids]
+    rc, tc = sum(r) / len(r), sum(t) / len(t)
+    spread = sum(abs(x - rc) ** 2 for x in r)
+    if spread == 0:
+        return None
+    a = sum((y - tc) * (x - rc).conjugate() for x, y in zip(r, t)) / spread  # s·R as a complex factor
+    if a == 0:
+        return None
     best = None
-    for a in sorted(targets):
-        depth, frontier = {a: 0}, [a]
-        for ring in range(1, TURN_RINGS + 1):
-            reached = []
-            for v in frontier:
-                for w in neighbours.get(v, ()):
-                    if w not in depth:
-                        depth[w] = ring
-                        reached.append(w)
-            frontier = reached
-        for b in sorted(targets):
-            if b <= a or b not in depth:
+    for j in range(len(ids)):
+        for i in range(j):
+            d = abs(r[i] - r[j])
+            if d == 0:
                 continue
-            r = (uv[b][0] - uv[a][0], uv[b][1] - uv[a][1])
-            t = (targets[b][0] - targets[a][0], targets[b][1] - targets[a][1])
-            turn = abs(math.degrees(math.atan2(r[0] * t[1] - r[1] * t[0], r[0] * t[0] + r[1] * t[1])))
-            if best is None or turn > best[3]:
-                best = (a, b, depth[b], turn)
+            stretch = abs((t[i] - t[j]) - a * (r[i] - r[j])) / (abs(a) * d)
+            if best is None or stretch > best[2]:
+                best = (ids[i], ids[j], stretch)
     return best
 
 
-def turned_pair(r, corpus_dir):
-    """For a corpus case: {"turned_pair": its most turned close pair in words, "turn_degrees": the
-    turn}, both None when there is no close pair or the reference layout cannot be read."""
-    none = {"turned_pair": None, "turn_degrees": None}
-    if r["set"] != "corpus" or not r.get("disk_file") or not r.get("constraints_file"):
-        return none
-    reference = corpus_dir / (str(Path(r["disk_file"]).with_suffix("")) + ".ref.obj")
-    try:
-        pair = most_turned_close_pair(reference, corpus_dir / r["constraints_file"])
-    except (OSError, ValueError, IndexError):
-        return none
-    if pair is None:
-        return none
-    a, b, edges, turn = pair
-    return {"turned_pair": f"{a} and {b}, {edges} edges apart, turned {turn:.0f}°", "turn_degrees": round(turn, 1)}
+def pair_stretches(corpus, corpus_dir):
+    """{case_id: {"hardest_pair": in words, "stretch": its value}} for every corpus case whose
+    reference layout and constraints can be read (stretch 0 and no pair with one constraint);
+    one read of each disk's reference layout."""
+    layouts, out = {}, {}
+    for r in corpus:
+        if not r.get("disk_file") or not r.get("constraints_file"):
+            continue
+        reference = corpus_dir / (str(Path(r["disk_file"]).with_suffix("")) + ".ref.obj")
+        try:
+            if reference not in layouts:
+                layouts[reference] = read_obj_layout(reference)[0]
+            pair = hardest_pair(layouts[reference], read_targets(corpus_dir / r["constraints_file"]))
+        except (OSError, ValueError, IndexError):
+            continue
+        if pair is None:
+            out[r["case_id"]] = {"hardest_pair": None, "stretch": 0.0}
+        else:
+            a, b, stretch = pair
+            out[r["case_id"]] = {"hardest_pair": f"{a} and {b}: {stretch:.1f}× their distance",
+                                 "stretch": round(stretch, 2)}
+    return out
 
 
 def certified(r):
@@ -725,19 +737,20 @@ def summarize(rows, info, previous=None):
                                                f"around {TARGET_LARGE_VERTICES} vertices",
                                      "met": None if large is None else large[0] < TARGET_LARGE_S}}
     corpus_dir = Path(info.get("corpus_dir", "."))
-    turns = {r["case_id"]: turned_pair(r, corpus_dir) for r in corpus}
+    stretches = pair_stretches(corpus, corpus_dir)
+    none = {"hardest_pair": None, "stretch": None}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
                             "kind": r["failure_kind"], "reason": r["failure_reason"],
                             "folded_constraints": [int(v) for v in str(r.get("folded_constraints") or "").split()],
-                            **turns.get(r["case_id"], {"turned_pair": None, "turn_degrees": None})}
+                            **stretches.get(r["case_id"], none)}
                            for r in rows if not r["success"]]
-    hard = {cid for cid, t in turns.items() if (t["turn_degrees"] or 0) > TURN_HARD_DEGREES}
-    summary["turned_pairs"] = {"rings": TURN_RINGS, "degrees": TURN_HARD_DEGREES,
-                               "failed": len([r for r in corpus if not r["success"] and r["case_id"] in hard]),
-                               "failed_of": len([r for r in corpus if not r["success"]]),
-                               "certified": len([r for r in corpus if r["success"] and r["case_id"] in hard]),
-                               "certified_of": len([r for r in corpus if r["success"]])}
+    classes = []
+    for lo, hi in zip((0,) + STRETCH_CLASSES, STRETCH_CLASSES + (None,)):
+        sel = [r for r in corpus if r["case_id"] in stretches and lo <= stretches[r["case_id"]]["stretch"]
+               and (hi is None or stretches[r["case_id"]]["stretch"] < hi)]
+        classes.append({"from": lo, "below": hi, **rate_block(sel)})
+    summary["by_stretch"] = {"classes": classes, "unmeasured": len([r for r in corpus if r["case_id"] not in stretches])}
     summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
                                 for r in rows if int(r["disagreement"] or 0)]
     summary["against_previous"] = against_previous(rows, previous) if previous else None
@@ -873,6 +886,24 @@ def comparison_line(s):
     return [text + ("; " + "; ".join(changed) if changed else "; no case changed verdict") + "."]
 
 
+def stretch_table(s):
+    """Success by the stretch of each case's hardest pair (hardest_pair), with what it means."""
+    st = s.get("by_stretch")
+    if not st or not any(c["cases"] for c in st["classes"]):
+        return []
+    lines = ["How hard the targets are, by the stretch of each case's *hardest pair*: of all pairs of constrained "
+             "vertices, the one whose offset the targets change the most relative to the pair's distance in the "
+             "disk's reference layout, after the similarity that best maps that layout onto the targets (the "
+             "solver fits one too). A pair that trades places scores 2, one asked to end many times its distance "
+             "apart far more.", ""]
+    lines += table(["hardest-pair stretch", "cases", "certified", "success"],
+                   [[f"{c['from']:g}–{c['below']:g}" if c["below"] is not None else f"≥ {c['from']:g}",
+                     c["cases"], c["certified"], pct(c["success_rate"])] for c in st["classes"] if c["cases"]])
+    if st["unmeasured"]:
+        lines += ["", f"({st['unmeasured']} case(s) without a readable reference layout are not counted.)"]
+    return lines + [""]
+
+
 def summary_markdown(s, plot_prefix="", failures_limit=None):
     lines = [f"Subset `{s['subset']}`: {s['overall']['cases']} cases. " + provenance(s), ""]
     lines += headline(s) + [""]
@@ -892,6 +923,7 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
         lines += fold_arrangement_line(s)
         lines += table(["disk making", "cases", "certified", "success"],
                        [[g, b["cases"], b["certified"], pct(b["success_rate"])] for g, b in s["by_making"].items()]) + [""]
+        lines += stretch_table(s)
         lines += table(["vertices", "cases", "median solve time", "median wall time", "max solve time", "median peak RSS"],
                        [[name, b["cases"], secs(b["median_solver_seconds"]), secs(b["median_wall_seconds"]),
                          secs(b["max_solver_seconds"]),
@@ -914,13 +946,6 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
     if fails:
         shown = fails if failures_limit is None else fails[:failures_limit]
         lines += [f"Failures ({len(fails)}):", ""]
-        tp = s.get("turned_pairs")
-        if tp and tp["failed_of"]:
-            lines += [f"In {tp['failed']} of the {tp['failed_of']} corpus failures (and in {tp['certified']} of the "
-                      f"{tp['certified_of']} certified cases), two constrained vertices at most {tp['rings']} edges "
-                      f"apart are asked to turn the segment joining them by more than {tp['degrees']}° from the "
-                      "disk's reference layout to their targets: they must pass each other through the few free "
-                      "vertices between them. Column *turned pair*: the case's most turned such pair.", ""]
         folded = [f for f in fails if f.get("folded_constraints")]
         lines += [f"In {len(folded)} of the {len(fails)} failures the solver names the constrained vertices whose "
                   "fans hold flipped triangles of the mesh (column *folded constraints*; the reason says whether "
@@ -929,8 +954,8 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
 
         def listed(ids, k=6):
             return ", ".join(map(str, ids[:k])) + (f" (+{len(ids) - k})" if len(ids) > k else "")
-        lines += table(["case", "vertices", "constraints", "kind", "turned pair", "folded constraints", "reason"],
-                       [[f["case_id"], f["vertices"], f["constraints"], f["kind"], f.get("turned_pair") or "",
+        lines += table(["case", "vertices", "constraints", "kind", "hardest pair", "folded constraints", "reason"],
+                       [[f["case_id"], f["vertices"], f["constraints"], f["kind"], f.get("hardest_pair") or "",
                          listed(f.get("folded_constraints") or []), f["reason"].replace("|", "/")]
                         for f in shown])
         if len(shown) < len(fails):

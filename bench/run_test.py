@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Unit tests of bench/run.py's summary arithmetic (ctest: bench_runner): the comparison with the
 previous published run, the quantiles it reports, and issue 3's 100k-vertex interpolation; and of
-the sweep subset's plan (make_corpus.plan) and its refusal to publish."""
+the sweep subset's plan (make_corpus.plan) and its refusal to publish; and of the hardest pair of
+constrained vertices that the summary classes cases by."""
 import math
 import random
 import statistics
@@ -161,6 +162,57 @@ class SweepSubset(unittest.TestCase):
         self.assertEqual(make_corpus.default_corpus_dir("sweep"), make_corpus.SWEEP_DIR)
         self.assertTrue(make_corpus.covers("sweep", "sweep"))
         self.assertFalse(make_corpus.covers("all", "sweep"))
+
+
+class HardestPair(unittest.TestCase):
+    def setUp(self):
+        rng = random.Random(11)
+        self.reference = {v: (rng.uniform(-1, 1), rng.uniform(-1, 1)) for v in range(12)}
+
+    def similar(self, scale, angle, shift, points):
+        c, s = scale * math.cos(angle), scale * math.sin(angle)
+        return {v: (c * x - s * y + shift[0], s * x + c * y + shift[1]) for v, (x, y) in points.items()}
+
+    def test_a_similarity_of_the_reference_stretches_nothing(self):
+        targets = self.similar(3.7, 2.1, (5, -8), self.reference)
+        self.assertLess(run.hardest_pair(self.reference, targets)[2], 1e-9)
+
+    def test_it_does_not_see_a_similarity_applied_to_the_targets(self):
+        targets = dict(self.reference)
+        targets[4] = (targets[4][0] + 0.8, targets[4][1] - 0.3)
+        a, b, stretch = run.hardest_pair(self.reference, targets)
+        a2, b2, stretch2 = run.hardest_pair(self.reference, self.similar(0.2, -1.3, (40, 2), targets))
+        self.assertEqual((a, b), (a2, b2))
+        self.assertAlmostEqual(stretch, stretch2, places=9)
+        self.assertGreater(stretch, 0.1)
+
+    def test_the_target_moved_far_is_in_the_hardest_pair(self):
+        targets = dict(self.reference)
+        targets[7] = (targets[7][0] + 30, targets[7][1])
+        self.assertIn(7, run.hardest_pair(self.reference, targets)[:2])
+
+    def test_two_constraints_ask_no_stretch(self):   # a similarity meets any two distinct targets
+        self.assertLess(run.hardest_pair(self.reference, {0: (9, 9), 1: (-3, 2)})[2], 1e-9)
+        self.assertIsNone(run.hardest_pair(self.reference, {0: (9, 9)}))
+
+    def test_the_summary_counts_cases_by_stretch(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            d = Path(tmp)
+            (d / "disk.ref.obj").write_text("".join(f"vt {x!r} {y!r}\n" for x, y in self.reference.values()))
+            easy = self.similar(2, 0.5, (1, 1), self.reference)
+            hard = dict(self.reference)
+            hard[3] = (hard[3][0] + 50, hard[3][1])
+            for name, targets in (("easy", easy), ("hard", hard)):
+                (d / f"{name}.constraints").write_text("# test\n" + "".join(f"{v} {x!r} {y!r}\n" for v, (x, y) in targets.items()))
+            rows = [dict(row(name, success=ok), set="corpus", regime="perturb", making="as_is", detail="-",
+                         disk_file="disk.off", constraints_file=f"{name}.constraints", failure_kind="" if ok else "not_certified",
+                         failure_reason="" if ok else "flips remain", disagreement=0, energy_ratio=1, peak_rss_mb=1)
+                    for name, ok in (("easy", 1), ("hard", 0))]
+            s = run.summarize(rows, {"corpus_dir": str(d), "subset": "full"})
+        counted = {c["from"]: (c["cases"], c["certified"]) for c in s["by_stretch"]["classes"] if c["cases"]}
+        self.assertEqual(counted, {0: (1, 1), 32: (1, 0)})
+        self.assertEqual(s["by_stretch"]["unmeasured"], 0)
+        self.assertRegex(s["failures"][0]["hardest_pair"], r"^3 and \d+: \d+\.\d× their distance$")
 
 
 if __name__ == "__main__":
