@@ -570,40 +570,46 @@ def read_targets(path):
 
 def hardest_pair(reference, targets):
     """(a, b, stretch) for the pair of constrained vertices whose offset the targets change the
-    most relative to their distance, after the similarity that best maps the reference layout
-    onto the targets (the solver fits one too): |(t_a - t_b) - s·R·(r_a - r_b)| / (s·|r_a - r_b|).
-    None for fewer than two constraints; 0 up to rounding for two, which a similarity meets
-    exactly. A pair that trades places scores 2; a close pair whose targets are many times its
-    distance apart asks much of the few free vertices between them while its neighbours are
-    held elsewhere."""
+    most relative to their distance: after the least-squares similarity t ≈ c·r + d from the
+    reference layout r onto the targets t (c complex), |(t_a - t_b) - c·(r_a - r_b)| /
+    (s·|r_a - r_b|), in the units of the fitted layout: s = max(|c|, σ/2), σ = the targets' RMS
+    spread about their centroid over the reference's, the floor the solver's own fit puts on its
+    scale (SimilarityFitOptions::min_relative_scale), so that targets that do not follow the
+    reference at all (c = 0) still measure. Unchanged by a similarity of either layout. (a, b, 0)
+    up to rounding for two constraints, which a similarity meets exactly; None for fewer, and
+    for what it cannot measure (a non-finite or shared reference point, targets all at one
+    point). When the other targets keep their reference layout, a pair that trades places scores
+    about 2; a close pair asked to end many times its distance apart scores far more."""
     ids = sorted(targets)
     if len(ids) < 2:
         return None
     r = [complex(*reference[v]) for v in ids]
     t = [complex(*targets[v]) for v in ids]
+    if not all(math.isfinite(z.real) and math.isfinite(z.imag) for z in r + t):
+        return None
     rc, tc = sum(r) / len(r), sum(t) / len(t)
-    spread = sum(abs(x - rc) ** 2 for x in r)
-    if spread == 0:
+    r_spread = sum(abs(x - rc) ** 2 for x in r)
+    t_spread = sum(abs(y - tc) ** 2 for y in t)
+    if not (r_spread > 0 and t_spread > 0):
         return None
-    a = sum((y - tc) * (x - rc).conjugate() for x, y in zip(r, t)) / spread  # s·R as a complex factor
-    if a == 0:
-        return None
+    c = sum((y - tc) * (x - rc).conjugate() for x, y in zip(r, t)) / r_spread
+    scale = max(abs(c), 0.5 * math.sqrt(t_spread / r_spread))
     best = None
     for j in range(len(ids)):
         for i in range(j):
             d = abs(r[i] - r[j])
             if d == 0:
-                continue
-            stretch = abs((t[i] - t[j]) - a * (r[i] - r[j])) / (abs(a) * d)
+                return None  # two constrained vertices at one reference point
+            stretch = abs((t[i] - t[j]) - c * (r[i] - r[j])) / (scale * d)
             if best is None or stretch > best[2]:
                 best = (ids[i], ids[j], stretch)
-    return best
+    return best if math.isfinite(best[2]) else None
 
 
 def pair_stretches(corpus, corpus_dir):
-    """{case_id: {"hardest_pair": in words, "stretch": its value}} for every corpus case whose
-    reference layout and constraints can be read (stretch 0 and no pair with one constraint);
-    one read of each disk's reference layout."""
+    """{case_id: {"hardest_pair": in words, "stretch": rounded, "raw": exact}} for every corpus
+    case whose reference layout and constraints can be read and measured (stretch 0 and no pair
+    with one constraint); one read of each disk's reference layout."""
     layouts, out = {}, {}
     for r in corpus:
         if not r.get("disk_file") or not r.get("constraints_file"):
@@ -612,15 +618,18 @@ def pair_stretches(corpus, corpus_dir):
         try:
             if reference not in layouts:
                 layouts[reference] = read_obj_layout(reference)[0]
-            pair = hardest_pair(layouts[reference], read_targets(corpus_dir / r["constraints_file"]))
-        except (OSError, ValueError, IndexError):
+            targets = read_targets(corpus_dir / r["constraints_file"])
+            if any(v < 0 or v >= len(layouts[reference]) for v in targets):
+                continue
+            pair = hardest_pair(layouts[reference], targets)
+        except (OSError, ValueError, IndexError, ArithmeticError):
             continue
-        if pair is None:
-            out[r["case_id"]] = {"hardest_pair": None, "stretch": 0.0}
-        else:
+        if pair is None and len(targets) < 2:
+            out[r["case_id"]] = {"hardest_pair": None, "stretch": 0.0, "raw": 0.0}
+        elif pair is not None:
             a, b, stretch = pair
             out[r["case_id"]] = {"hardest_pair": f"{a} and {b}: {stretch:.1f}× their distance",
-                                 "stretch": round(stretch, 2)}
+                                 "stretch": round(stretch, 2), "raw": stretch}
     return out
 
 
@@ -739,16 +748,17 @@ def summarize(rows, info, previous=None):
     corpus_dir = Path(info.get("corpus_dir", "."))
     stretches = pair_stretches(corpus, corpus_dir)
     none = {"hardest_pair": None, "stretch": None}
+    shown = {cid: {"hardest_pair": p["hardest_pair"], "stretch": p["stretch"]} for cid, p in stretches.items()}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
                             "kind": r["failure_kind"], "reason": r["failure_reason"],
                             "folded_constraints": [int(v) for v in str(r.get("folded_constraints") or "").split()],
-                            **stretches.get(r["case_id"], none)}
+                            **shown.get(r["case_id"], none)}
                            for r in rows if not r["success"]]
     classes = []
     for lo, hi in zip((0,) + STRETCH_CLASSES, STRETCH_CLASSES + (None,)):
-        sel = [r for r in corpus if r["case_id"] in stretches and lo <= stretches[r["case_id"]]["stretch"]
-               and (hi is None or stretches[r["case_id"]]["stretch"] < hi)]
+        sel = [r for r in corpus if r["case_id"] in stretches and lo <= stretches[r["case_id"]]["raw"]
+               and (hi is None or stretches[r["case_id"]]["raw"] < hi)]
         classes.append({"from": lo, "below": hi, **rate_block(sel)})
     summary["by_stretch"] = {"classes": classes, "unmeasured": len([r for r in corpus if r["case_id"] not in stretches])}
     summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
@@ -889,19 +899,24 @@ def comparison_line(s):
 def stretch_table(s):
     """Success by the stretch of each case's hardest pair (hardest_pair), with what it means."""
     st = s.get("by_stretch")
-    if not st or not any(c["cases"] for c in st["classes"]):
+    if not st:
         return []
-    lines = ["How hard the targets are, by the stretch of each case's *hardest pair*: of all pairs of constrained "
-             "vertices, the one whose offset the targets change the most relative to the pair's distance in the "
-             "disk's reference layout, after the similarity that best maps that layout onto the targets (the "
-             "solver fits one too). A pair that trades places scores 2, one asked to end many times its distance "
-             "apart far more.", ""]
-    lines += table(["hardest-pair stretch", "cases", "certified", "success"],
-                   [[f"{c['from']:g}–{c['below']:g}" if c["below"] is not None else f"≥ {c['from']:g}",
-                     c["cases"], c["certified"], pct(c["success_rate"])] for c in st["classes"] if c["cases"]])
+    lines = []
+    if any(c["cases"] for c in st["classes"]):
+        lines += ["How hard the targets are, by the stretch of each case's *hardest pair*: of all pairs of constrained "
+                  "vertices, the one whose offset the targets change the most relative to the pair's distance in the "
+                  "disk's reference layout, after the similarity that best maps that layout onto the targets and in "
+                  "the units of that fitted layout. When the other targets keep their reference layout, a pair that trades places "
+                  "scores about 2; a close pair asked to end many times its distance apart scores far more. It "
+                  "measures how much the targets ask, not whether a layout meets them.", ""]
+        lines += table(["hardest-pair stretch", "cases", "certified", "success"],
+                       [[f"{c['from']:g}–{c['below']:g}" if c["below"] is not None else f"≥ {c['from']:g}",
+                         c["cases"], c["certified"], pct(c["success_rate"])] for c in st["classes"] if c["cases"]])
+        lines.append("")
     if st["unmeasured"]:
-        lines += ["", f"({st['unmeasured']} case(s) without a readable reference layout are not counted.)"]
-    return lines + [""]
+        lines += [f"{st['unmeasured']} corpus case(s) have no measured stretch (no readable reference layout or "
+                  "constraints, or targets it cannot measure).", ""]
+    return lines
 
 
 def summary_markdown(s, plot_prefix="", failures_limit=None):

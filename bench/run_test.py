@@ -191,6 +191,27 @@ class HardestPair(unittest.TestCase):
         targets[7] = (targets[7][0] + 30, targets[7][1])
         self.assertIn(7, run.hardest_pair(self.reference, targets)[:2])
 
+    def test_a_swapped_pair_among_held_targets(self):
+        # centroids at 0, c = (-1 - 1 + 100 + 100) / 202 = 198/202, spread ratio 1: the swapped pair
+        # changes its offset by 2 - c·(-2) over c·2, 1 + 1/c; every pair with 2 or 3 moves less
+        reference = {0: (-1, 0), 1: (1, 0), 2: (0, 10), 3: (0, -10)}
+        targets = {0: (1, 0), 1: (-1, 0), 2: (0, 10), 3: (0, -10)}
+        a, b, stretch = run.hardest_pair(reference, targets)
+        self.assertEqual((a, b), (0, 1))
+        self.assertAlmostEqual(stretch, 1 + 202 / 198, places=12)
+
+    def test_targets_that_do_not_follow_the_reference_still_measure(self):
+        # the ±1 pair swapped in {±1, ±i}: the best similarity is c = 0, the fitted scale falls back
+        # to half the spread ratio (1), and every pair's offset changes by twice its distance
+        reference = {0: (1, 0), 1: (-1, 0), 2: (0, 1), 3: (0, -1)}
+        targets = {0: (-1, 0), 1: (1, 0), 2: (0, 1), 3: (0, -1)}
+        self.assertAlmostEqual(run.hardest_pair(reference, targets)[2], 2.0, places=12)
+
+    def test_what_it_cannot_measure_is_none(self):
+        self.assertIsNone(run.hardest_pair(self.reference, {0: (1, 1), 1: (1, 1), 2: (1, 1)}))
+        self.assertIsNone(run.hardest_pair(self.reference, {0: (1, 1), 1: (float("nan"), 1), 2: (3, 1)}))
+        self.assertIsNone(run.hardest_pair({0: (0, 0), 1: (0, 0), 2: (1, 0)}, {0: (0, 0), 1: (1, 1), 2: (1, 0)}))
+
     def test_two_constraints_ask_no_stretch(self):   # a similarity meets any two distinct targets
         self.assertLess(run.hardest_pair(self.reference, {0: (9, 9), 1: (-3, 2)})[2], 1e-9)
         self.assertIsNone(run.hardest_pair(self.reference, {0: (9, 9)}))
@@ -210,9 +231,11 @@ class HardestPair(unittest.TestCase):
                     for name, ok in (("easy", 1), ("hard", 0))]
             s = run.summarize(rows, {"corpus_dir": str(d), "subset": "full"})
         counted = {c["from"]: (c["cases"], c["certified"]) for c in s["by_stretch"]["classes"] if c["cases"]}
-        self.assertEqual(counted, {0: (1, 1), 32: (1, 0)})
+        self.assertEqual(len(counted), 2)
+        self.assertEqual(counted[0], (1, 1))
+        self.assertEqual([v for k, v in counted.items() if k >= 4], [(1, 0)])   # 50 away from its neighbours
         self.assertEqual(s["by_stretch"]["unmeasured"], 0)
-        self.assertRegex(s["failures"][0]["hardest_pair"], r"^3 and \d+: \d+\.\d× their distance$")
+        self.assertRegex(s["failures"][0]["hardest_pair"], r"^(3 and \d+|\d+ and 3): \d+\.\d× their distance$")
 
 
 if __name__ == "__main__":
