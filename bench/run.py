@@ -760,7 +760,8 @@ def summarize(rows, info, previous=None):
         sel = [r for r in corpus if r["case_id"] in stretches and lo <= stretches[r["case_id"]]["raw"]
                and (hi is None or stretches[r["case_id"]]["raw"] < hi)]
         classes.append({"from": lo, "below": hi, **rate_block(sel)})
-    summary["by_stretch"] = {"classes": classes, "unmeasured": len([r for r in corpus if r["case_id"] not in stretches])}
+    summary["by_stretch"] = {"classes": classes,
+                             "unmeasured": len([r for r in corpus if r["case_id"] not in stretches])}
     summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
                                 for r in rows if int(r["disagreement"] or 0)]
     summary["against_previous"] = against_previous(rows, previous) if previous else None
@@ -906,9 +907,9 @@ def stretch_table(s):
         lines += ["How hard the targets are, by the stretch of each case's *hardest pair*: of all pairs of constrained "
                   "vertices, the one whose offset the targets change the most relative to the pair's distance in the "
                   "disk's reference layout, after the similarity that best maps that layout onto the targets and in "
-                  "the units of that fitted layout. When the other targets keep their reference layout, a pair that trades places "
-                  "scores about 2; a close pair asked to end many times its distance apart scores far more. It "
-                  "measures how much the targets ask, not whether a layout meets them.", ""]
+                  "the units of that fitted layout. When the other targets keep their reference layout, a pair that "
+                  "trades places scores about 2; a close pair asked to end many times its distance apart scores far "
+                  "more. It measures how much the targets ask, not whether a layout meets them.", ""]
         lines += table(["hardest-pair stretch", "cases", "certified", "success"],
                        [[f"{c['from']:g}–{c['below']:g}" if c["below"] is not None else f"≥ {c['from']:g}",
                          c["cases"], c["certified"], pct(c["success_rate"])] for c in st["classes"] if c["cases"]])
