@@ -14,8 +14,9 @@
 //   ip-corpus constraints MESH REF.obj REGIME SEED OUT.constraints
 //                                                constrained vertices (pairwise graph distance >= 3)
 //                                                and distinct targets for one regime: perturb, fold,
-//                                                boundary, similarity, dense, or twist: targets read
-//                                                off an injective layout (twisted_layout), which is
+//                                                boundary, similarity, dense, or twist and drag:
+//                                                targets read off an injective layout (twisted_layout;
+//                                                a pull of the reference, dragged_layout), which is
 //                                                certified and written beside OUT as
 //                                                NAME.witness.obj: the case is feasible.
 // Every command prints one line `key=value ...` describing what it made, for the manifest.
@@ -27,6 +28,7 @@
 #include <injective_param/io.hpp>
 #include <injective_param/mesh.hpp>
 #include <injective_param/process_settings.hpp>
+#include <injective_param/sd_optimizer.hpp>
 #include <injective_param/verify.hpp>
 
 #include <OpenMesh/Tools/Subdivider/Uniform/LoopT.hh>
@@ -478,10 +480,10 @@ double largest_turn(const Eigen::MatrixX2d& A, const Eigen::MatrixX2d& B, const 
 unsigned long long regime_salt(const std::string& regime) {
   static const std::map<std::string, unsigned long long> salt = {
       {"perturb", 224430}, {"fold", 316696},  {"boundary", 343232},
-      {"similarity", 529086}, {"dense", 513940}, {"twist", 938300}};
+      {"similarity", 529086}, {"dense", 513940}, {"twist", 938300}, {"drag", 771113}};  // drag's: any fixed number
   const auto found = salt.find(regime);
   if (found == salt.end())
-    throw std::runtime_error("unknown regime '" + regime + "' (perturb, fold, boundary, similarity, dense, twist)");
+    throw std::runtime_error("unknown regime '" + regime + "' (perturb, fold, boundary, similarity, dense, twist, drag)");
   return found->second;
 }
 
@@ -515,7 +517,7 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
   std::vector<int> chosen;
   std::vector<Eigen::Vector2d> targets;
   std::string detail;
-  Eigen::MatrixX2d witness;  // twist: an injective layout that meets every target
+  Eigen::MatrixX2d witness;  // twist, drag: an injective layout that meets every target
   // Random targets keep every pair at least a quarter of its reference distance apart (times the
   // similarity's scale): two targets drawn almost onto each other would ask for a 100-fold
   // compression of the mesh between them, a test of the draw rather than of the solver.
@@ -590,6 +592,23 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     char text[64];
     std::snprintf(text, sizeof text, "pairs=%d,turn=%.0f", static_cast<int>(pairs.size()), largest_turn(R, witness, pairs));
     detail = text;
+  } else if (regime == "drag") {
+    // The `drag` regime's layout: the reference pulled (pull_to_targets: SCAF with the listed
+    // vertices drawn to points, through globally injective layouts only, stopping short where the
+    // barrier holds them) by 8-16 spread vertices toward points 20-45% of the diagonal away in
+    // random directions. Unlike twist it asks close constrained pairs to end many times their
+    // distance apart (bench/README.md, hardest-pair stretch), where the benchmark's failures are.
+    const std::vector<int> pulled = pick_spread(adjacency, all, rng.integer(8, 16), rng);
+    ip::ConstraintMap goals;
+    for (int v : pulled) goals.emplace(v, R.row(v).transpose() + diagonal * rng.uniform(0.2, 0.45) * random_direction());
+    witness = R;
+    ip::SdOptions sd;
+    sd.pcg_iterations = 0;  // exact Newton steps, like the reference layout's
+    sd.max_iterations = 300;
+    const ip::StageStats stats = ip::pull_to_targets(mesh.V, mesh.F, witness, goals, 10.0, 1e-3 * diagonal, sd);
+    chosen = pick_spread(adjacency, all, rng.integer(40, 80), rng);
+    for (int v : chosen) targets.push_back(witness.row(v).transpose());
+    detail = "pulled=" + std::to_string(pulled.size()) + ",iterations=" + std::to_string(stats.iterations);
   } else {
     throw std::logic_error("regime_salt knows regime '" + regime + "', which has no targets here");
   }
@@ -603,7 +622,8 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     ip::ConstraintMap map;
     for (size_t i = 0; i < chosen.size(); ++i) map.emplace(chosen[i], targets[i]);
     const ip::Certificate certificate = ip::verify(mesh.V, mesh.F, witness, map);
-    if (!certificate.success()) throw std::runtime_error("the twisted layout is not injective: " + certificate.summary());
+    if (!certificate.success())
+      throw std::runtime_error("the " + regime + " regime's layout is not injective: " + certificate.summary());
     const std::string suffix = ".constraints";
     const bool named = out.size() > suffix.size() && out.compare(out.size() - suffix.size(), suffix.size(), suffix) == 0;
     witness_path = (named ? out.substr(0, out.size() - suffix.size()) : out) + ".witness.obj";

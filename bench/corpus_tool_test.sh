@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The corpus builder's error messages: each bad call of ip-corpus gives one `error:` line that
-# names the argument or file at fault and exits 1, and writes no output file. And the twist
-# regime's claim, checked by the CLI: its witness layout is injective and meets every target,
+# names the argument or file at fault and exits 1, and writes no output file. And the twist and
+# drag regimes' claim, checked by the CLI: the witness layout is injective and meets every target,
 # and the solver certifies the case.
 # Usage: corpus_tool_test.sh PATH/TO/ip-corpus SOURCE_DIR PATH/TO/injective-param
 set -u
@@ -47,6 +47,10 @@ expect 0 '^constraints=[0-9]+ detail=pairs=[1-9][0-9]*,turn=1[0-9][0-9]$' -- \
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.twist.witness.obj"
 expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.twist.constraints" -o "$TMP/cap.out.obj"
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.out.obj"
+expect 0 '^constraints=[0-9]+ detail=pulled=[0-9]+,iterations=[0-9]+$' -- \
+  "$TOOL" constraints "$CAP" "$TMP/cap.ref.obj" drag 3 "$TMP/cap.drag.constraints"
+expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.drag.constraints" "$TMP/cap.drag.witness.obj"
+expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.drag.constraints" -o "$TMP/cap.drag.out.obj"
 
 # A corpus built in another directory has the same constraint files: the comment line names the
 # reference by its file name, not its path.

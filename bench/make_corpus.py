@@ -15,8 +15,8 @@ subset's rows; the runner rebuilds when it needs more (see bench/README.md).
 `heldout` is not part of the benchmark: 16 disks from 13 other CGAL meshes, one seed per regime
 (80 cases), in its own directory (default bench/corpus-heldout), to see how the benchmark's
 figures carry over to meshes the solver was not tuned on. Its figures never go into the READMEs.
-`feasible` is not part of the benchmark either: the corpus's 35 disks under the `twist` regime, 2
-seeds (70 cases), in bench/corpus-feasible. Its targets are read off an injective layout that
+`feasible` is not part of the benchmark either: the corpus's 35 disks under the `twist` and `drag`
+regimes, 2 seeds each (140 cases), in bench/corpus-feasible. Its targets are read off an injective layout that
 ip-corpus certifies and writes beside them (constraints/ID.witness.obj), so every case has a
 solution: a failure there is the solver's, where one of the random regimes may ask for the
 impossible.
@@ -71,9 +71,10 @@ HELDOUT_PATCH_SOURCES = ["dino", "triceratops", "bear_bis"]
 HELDOUT_PATCHES_PER_SOURCE = 1
 HELDOUT_REPLICATES = [1]
 HELDOUT_DIR = REPO / "bench" / "corpus-heldout"
-# Feasible by construction (ip-corpus's `twist`: stretched and twisted reference layouts, with
-# close constrained pairs twisted around each other), on the corpus's disks.
-FEASIBLE_REGIMES = ["twist"]
+# Feasible by construction, on the corpus's disks: ip-corpus's `twist` (stretched and twisted
+# reference layouts, with close constrained pairs twisted around each other) and `drag` (the
+# reference pulled far by a few of its vertices, through injective layouts only).
+FEASIBLE_REGIMES = ["twist", "drag"]
 FEASIBLE_DIR = REPO / "bench" / "corpus-feasible"
 # Many seeds of the regimes the benchmark certifies in full, on the corpus's disks: their rare failures.
 SWEEP_REGIMES = ["perturb", "boundary", "similarity"]
