@@ -14,11 +14,11 @@
 //   ip-corpus constraints MESH REF.obj REGIME SEED OUT.constraints
 //                                                constrained vertices (pairwise graph distance >= 3)
 //                                                and distinct targets for one regime: perturb, fold,
-//                                                boundary, similarity, dense, or twist and drag:
-//                                                targets read off an injective layout (twisted_layout;
-//                                                a pull of the reference, dragged_layout), which is
-//                                                certified and written beside OUT as
-//                                                NAME.witness.obj: the case is feasible.
+//                                                boundary, similarity, dense; or twist
+//                                                (twisted_layout) or drag (the reference pulled by
+//                                                pull_to_targets): targets read off an injective
+//                                                layout, which is certified and written beside OUT
+//                                                as NAME.witness.obj: the case is feasible.
 // Every command prints one line `key=value ...` describing what it made, for the manifest.
 // Randomness is a seeded mt19937_64 mapped to doubles by hand, salted by fixed numbers
 // (regime_salt), so a seed draws the same numbers with any standard library; the cases made
@@ -600,10 +600,15 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     // distance apart (bench/README.md, hardest-pair stretch), where the benchmark's failures are.
     const std::vector<int> pulled = pick_spread(adjacency, all, rng.integer(8, 16), rng);
     ip::ConstraintMap goals;
-    for (int v : pulled) goals.emplace(v, R.row(v).transpose() + diagonal * rng.uniform(0.2, 0.45) * random_direction());
+    for (int v : pulled) {  // the direction drawn before the distance (as GCC 12 ordered the published
+                            // set's draws), named so that any compiler keeps that order
+      const Eigen::Vector2d direction = random_direction();
+      const double distance = diagonal * rng.uniform(0.2, 0.45);
+      goals.emplace(v, R.row(v).transpose() + distance * direction);
+    }
     witness = R;
     ip::SdOptions sd;
-    sd.pcg_iterations = 0;  // exact Newton steps, like the reference layout's
+    sd.pcg_iterations = 0;  // exact solves (no inexact CG steps), like the reference layout's
     sd.max_iterations = 300;
     const ip::StageStats stats = ip::pull_to_targets(mesh.V, mesh.F, witness, goals, 10.0, 1e-3 * diagonal, sd);
     chosen = pick_spread(adjacency, all, rng.integer(40, 80), rng);

@@ -47,10 +47,16 @@ expect 0 '^constraints=[0-9]+ detail=pairs=[1-9][0-9]*,turn=1[0-9][0-9]$' -- \
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.twist.witness.obj"
 expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.twist.constraints" -o "$TMP/cap.out.obj"
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.twist.constraints" "$TMP/cap.out.obj"
-expect 0 '^constraints=[0-9]+ detail=pulled=[0-9]+,iterations=[0-9]+$' -- \
+# sphere_cap, seed 3: 9 vertices pulled for 54 iterations (a pull that moved nothing would leave
+# the reference as the witness), 58 constraints; the same seed draws the same case.
+expect 0 '^constraints=58 detail=pulled=9,iterations=54$' -- \
   "$TOOL" constraints "$CAP" "$TMP/cap.ref.obj" drag 3 "$TMP/cap.drag.constraints"
 expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.drag.constraints" "$TMP/cap.drag.witness.obj"
 expect 0 'certified' -- "$CLI" solve "$CAP" "$TMP/cap.drag.constraints" -o "$TMP/cap.drag.out.obj"
+expect 0 '^injective' -- "$CLI" check "$CAP" "$TMP/cap.drag.constraints" "$TMP/cap.drag.out.obj"
+"$TOOL" constraints "$CAP" "$TMP/cap.ref.obj" drag 3 "$TMP/cap.drag2.constraints" >/dev/null || ko "drag constraints again"
+cmp -s "$TMP/cap.drag.constraints" "$TMP/cap.drag2.constraints" && cmp -s "$TMP/cap.drag.witness.obj" "$TMP/cap.drag2.witness.obj" ||
+  ko "drag, seed 3, drew another case the second time"
 
 # A corpus built in another directory has the same constraint files: the comment line names the
 # reference by its file name, not its path.

@@ -241,7 +241,7 @@ def reference_energy(case, corpus_dir, run_dir, cli):
 
 
 def witness_energy(case, corpus_dir, cli):
-    """SD energy of the case's witness (the `twist` regime's certified solution, beside its
+    """SD energy of the case's witness (the `twist` or `drag` regime's certified solution, beside its
     constraints), re-certified by `check` against the case's own constraints: the solver's result
     is compared with a layout known to meet them. None without a witness; a witness that fails
     the check is a corpus bug, reported as such (RuntimeError)."""
