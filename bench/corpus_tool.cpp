@@ -22,7 +22,9 @@
 // Every command prints one line `key=value ...` describing what it made, for the manifest.
 // Randomness is a seeded mt19937_64 mapped to doubles by hand, salted by fixed numbers
 // (regime_salt), so a seed draws the same numbers with any standard library; the cases made
-// from them are as portable as the floating-point math (cos, sin, exp, log) is.
+// from them are as portable as the floating-point math (cos, sin, exp, log) is. No expression
+// makes two draws, whose order C++ leaves to the compiler: each is named first, in the order
+// GCC 12 made them when the published corpus was drawn.
 #include <injective_param/detail/sparse_cholesky.hpp>
 #include <injective_param/init.hpp>
 #include <injective_param/io.hpp>
@@ -418,7 +420,8 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
   const Eigen::Vector2d lo = W.colwise().minCoeff(), hi = W.colwise().maxCoeff();
   const Eigen::Vector2d wide_centre = W.row(used[rng.integer(0, static_cast<int>(used.size()) - 1)]).transpose();
   const double wide_radius = rng.uniform(0.3, 0.6) * (hi - lo).norm();
-  const double wide_angle = rng.sign() * rng.uniform(45, 120) * M_PI / 180;
+  const double wide_sign = rng.sign();
+  const double wide_angle = wide_sign * rng.uniform(45, 120) * M_PI / 180;
   for (double scale : {1.0, 0.85, 0.7}) {
     bool moved_boundary = false;
     const Eigen::MatrixX2d trial = twisted(wide_centre, wide_radius, scale * wide_angle, &moved_boundary);
@@ -444,7 +447,8 @@ Eigen::MatrixX2d twisted_layout(const Eigen::MatrixX2d& R, const Eigen::MatrixXi
     for (int u : {v, w})
       for (int x : adjacency[u]) edge_sum += (W.row(u) - W.row(x)).norm(), ++edges;
     const double radius = rng.uniform(4, 10) * edge_sum / edges;
-    const double angle = rng.sign() * rng.uniform(150, 220) * M_PI / 180;
+    const double sign = rng.sign();
+    const double angle = sign * rng.uniform(150, 220) * M_PI / 180;
     const Eigen::Vector2d centre = 0.5 * (W.row(v) + W.row(w)).transpose();
     bool apart = true;
     for (const auto& [c, r] : twists) apart = apart && (centre - c).norm() >= radius + r;
@@ -540,8 +544,8 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     const bool dense = regime == "dense";
     const auto picked = pick_spread(adjacency, all, dense ? rng.integer(40, 80) : rng.integer(1, 20), rng);
     draw_separated(picked, 1.0, [&](int v) -> Eigen::Vector2d {
-      return R.row(v).transpose() +
-             diagonal * (dense ? rng.uniform(0.02, 0.10) : rng.uniform(0.05, 0.25)) * random_direction();
+      const Eigen::Vector2d direction = random_direction();
+      return R.row(v).transpose() + diagonal * (dense ? rng.uniform(0.02, 0.10) : rng.uniform(0.05, 0.25)) * direction;
     });
   } else if (regime == "fold") {
     chosen = pick_spread(adjacency, interior, rng.integer(2, 20), rng);
@@ -570,17 +574,20 @@ int cmd_constraints(const std::string& mesh_path, const std::string& ref_path, c
     for (int v : boundary) centroid += R.row(v).transpose();
     centroid /= static_cast<double>(boundary.size());
     draw_separated(pick_spread(adjacency, boundary, rng.integer(1, 20), rng), 1.0, [&](int v) -> Eigen::Vector2d {
-      const double push = rng.sign() * rng.uniform(0.1, 0.4);
+      const double sign = rng.sign();
+      const double push = sign * rng.uniform(0.1, 0.4);
       return centroid + (1 + push) * (R.row(v).transpose() - centroid);
     });
   } else if (regime == "similarity") {
     const auto picked = pick_spread(adjacency, all, rng.integer(1, 20), rng);
     const double scale = std::exp(rng.uniform(std::log(0.5), std::log(2.0)));
     const double angle = rng.uniform(0, 2 * M_PI);
-    const Eigen::Vector2d shift = diagonal * rng.uniform(0, 0.5) * random_direction();
+    const Eigen::Vector2d shift_direction = random_direction();
+    const Eigen::Vector2d shift = diagonal * rng.uniform(0, 0.5) * shift_direction;
     const Eigen::Matrix2d rotation = Eigen::Rotation2Dd(angle).toRotationMatrix();
     draw_separated(picked, scale, [&](int v) -> Eigen::Vector2d {
-      return scale * rotation * R.row(v).transpose() + shift + diagonal * 0.02 * rng.uniform() * random_direction();
+      const Eigen::Vector2d direction = random_direction();
+      return scale * rotation * R.row(v).transpose() + shift + diagonal * 0.02 * rng.uniform() * direction;
     });
   } else if (regime == "twist") {
     std::vector<std::pair<int, int>> pairs;
