@@ -16,10 +16,10 @@ subset's rows; the runner rebuilds when it needs more (see bench/README.md).
 (80 cases), in its own directory (default bench/corpus-heldout), to see how the benchmark's
 figures carry over to meshes the solver was not tuned on. Its figures never go into the READMEs.
 `feasible` is not part of the benchmark either: the corpus's 35 disks under the `twist` and `drag`
-regimes, 2 seeds each (140 cases), in bench/corpus-feasible. Its targets are read off an injective layout that
-ip-corpus certifies and writes beside them (constraints/ID.witness.obj), so every case has a
-solution: a failure there is the solver's, where one of the random regimes may ask for the
-impossible.
+regimes, 2 seeds each (140 cases), in bench/corpus-feasible. Its targets are read off an
+injective layout that ip-corpus certifies and writes beside them (constraints/ID.witness.obj), so
+every case has a solution: a failure there is the solver's, where one of the random regimes may
+ask for the impossible.
 `sweep` is not part of the benchmark either: the corpus's 35 disks under the regimes where the
 benchmark certifies every case (perturb, boundary, similarity), 10 fresh seeds each (replicates
 101-110: 1050 cases), in bench/corpus-sweep. Two seeds per disk and regime cannot tell 100% from

@@ -542,19 +542,15 @@ def sha256(path):
 STRETCH_CLASSES = (2, 4, 8, 16, 32)
 
 
-def read_obj_layout(path):
-    """vt rows and the faces' vertex indices of an OBJ written with vt index = vertex index."""
-    uv, faces = [], []
+def read_obj_uv(path):
+    """The vt rows of an OBJ written with vt index = vertex index (a reference layout)."""
+    uv = []
     with open(path) as f:
         for line in f:
             fields = line.split()
-            if not fields:
-                continue
-            if fields[0] == "vt":
+            if fields and fields[0] == "vt":
                 uv.append((float(fields[1]), float(fields[2])))
-            elif fields[0] == "f":
-                faces.append([int(c.split("/")[0]) - 1 for c in fields[1:4]])
-    return uv, faces
+    return uv
 
 
 def read_targets(path):
@@ -607,9 +603,9 @@ def hardest_pair(reference, targets):
 
 
 def pair_stretches(corpus, corpus_dir):
-    """{case_id: {"hardest_pair": in words, "stretch": rounded, "raw": exact}} for every corpus
-    case whose reference layout and constraints can be read and measured (stretch 0 and no pair
-    with one constraint); one read of each disk's reference layout."""
+    """{case_id: (hardest pair in words or None, stretch)} for every corpus case whose reference
+    layout and constraints can be read and measured (no pair and stretch 0 with one constraint);
+    one read of each disk's reference layout."""
     layouts, out = {}, {}
     for r in corpus:
         if not r.get("disk_file") or not r.get("constraints_file"):
@@ -617,7 +613,7 @@ def pair_stretches(corpus, corpus_dir):
         reference = corpus_dir / (str(Path(r["disk_file"]).with_suffix("")) + ".ref.obj")
         try:
             if reference not in layouts:
-                layouts[reference] = read_obj_layout(reference)[0]
+                layouts[reference] = read_obj_uv(reference)
             targets = read_targets(corpus_dir / r["constraints_file"])
             if any(v < 0 or v >= len(layouts[reference]) for v in targets):
                 continue
@@ -625,11 +621,10 @@ def pair_stretches(corpus, corpus_dir):
         except (OSError, ValueError, IndexError, ArithmeticError):
             continue
         if pair is None and len(targets) < 2:
-            out[r["case_id"]] = {"hardest_pair": None, "stretch": 0.0, "raw": 0.0}
+            out[r["case_id"]] = (None, 0.0)
         elif pair is not None:
             a, b, stretch = pair
-            out[r["case_id"]] = {"hardest_pair": f"{a} and {b}: {stretch:.1f}× their distance",
-                                 "stretch": round(stretch, 2), "raw": stretch}
+            out[r["case_id"]] = (f"{a} and {b}: {stretch:.1f}× their distance", stretch)
     return out
 
 
@@ -747,18 +742,20 @@ def summarize(rows, info, previous=None):
                                      "met": None if large is None else large[0] < TARGET_LARGE_S}}
     corpus_dir = Path(info.get("corpus_dir", "."))
     stretches = pair_stretches(corpus, corpus_dir)
-    none = {"hardest_pair": None, "stretch": None}
-    shown = {cid: {"hardest_pair": p["hardest_pair"], "stretch": p["stretch"]} for cid, p in stretches.items()}
+
+    def hardest(case_id):
+        words, stretch = stretches.get(case_id, (None, None))
+        return {"hardest_pair": words, "stretch": None if stretch is None else round(stretch, 2)}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
                             "kind": r["failure_kind"], "reason": r["failure_reason"],
                             "folded_constraints": [int(v) for v in str(r.get("folded_constraints") or "").split()],
-                            **shown.get(r["case_id"], none)}
+                            **hardest(r["case_id"])}
                            for r in rows if not r["success"]]
     classes = []
     for lo, hi in zip((0,) + STRETCH_CLASSES, STRETCH_CLASSES + (None,)):
-        sel = [r for r in corpus if r["case_id"] in stretches and lo <= stretches[r["case_id"]]["raw"]
-               and (hi is None or stretches[r["case_id"]]["raw"] < hi)]
+        sel = [r for r in corpus if r["case_id"] in stretches and lo <= stretches[r["case_id"]][1]
+               and (hi is None or stretches[r["case_id"]][1] < hi)]
         classes.append({"from": lo, "below": hi, **rate_block(sel)})
     summary["by_stretch"] = {"classes": classes,
                              "unmeasured": len([r for r in corpus if r["case_id"] not in stretches])}
