@@ -782,13 +782,15 @@ def met(flag):
 # The subsets that are not the benchmark: their figures stay in their run directory (whose, and
 # the bench/README.md section that says so), and their summaries give no targets.
 KEPT_IN_RUN_DIRECTORY = {"heldout": ("the held-out set's", "Held-out set"), "sweep": ("the sweep's", "Sweep")}
+# Nor is the feasible set, though --update-readme gives it sections of its own.
+NOT_THE_BENCHMARK = set(KEPT_IN_RUN_DIRECTORY) | {"feasible"}
 
 
 def headline(s):
     t = s["targets"]
-    # The targets are the benchmark's: a held-out or sweep run reports its figures only, and has no
-    # scaling set to fit a slope on.
-    benchmark = s.get("subset") not in KEPT_IN_RUN_DIRECTORY
+    # The targets are the benchmark's: a held-out, sweep or feasible run reports its figures only,
+    # and has no scaling set to fit a slope on.
+    benchmark = s.get("subset") not in NOT_THE_BENCHMARK
 
     def target(text, flag):
         return f" (target {text}: {met(flag)})" if benchmark else ""

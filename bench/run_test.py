@@ -98,8 +98,8 @@ class Headline(unittest.TestCase):
         self.assertIn("100k vertices: — (no certified scaling levels on both sides of 100000", missing)
         self.assertIn("not measured", missing)
 
-    def test_heldout_and_sweep_runs_report_figures_without_the_benchmarks_targets(self):
-        for subset in ("heldout", "sweep"):
+    def test_heldout_sweep_and_feasible_runs_report_figures_without_the_benchmarks_targets(self):
+        for subset in ("heldout", "sweep", "feasible"):
             s = self.summary({"value": None, "between_levels": None, "met": None})
             s.update(subset=subset, corpus={"success_rate": 0.9, "cases": 20}, scaling_set={"cases": 0})
             text = "\n".join(run.headline(s))
