@@ -1374,7 +1374,7 @@ Constraint parse_constraint(const std::vector<std::string_view>& tokens, const L
                     " is not finite");
   if (target.cwiseAbs().maxCoeff() > largest_coordinate)
     fail(where, "target " + format_point(target.x(), target.y()) + " of vertex " + std::to_string(index) +
-                    " is beyond the supported range (|u|, |v| <= 1e25)");
+                    " is beyond " + supported_range("|u|, |v|", largest_coordinate));
   return Constraint{static_cast<int>(index), target, where.line};
 }
 

@@ -351,7 +351,7 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
     if (!within_range(V.row(i), largest_coordinate)) {
       std::ostringstream s;
       s.precision(17);
-      s << "vertex " << i << " has a " << (V.row(i).allFinite() ? "coordinate beyond the supported range (|x| <= 1e25)" : "non-finite coordinate")
+      s << "vertex " << i << " has a " << (V.row(i).allFinite() ? "coordinate beyond " + supported_range("|x|", largest_coordinate) : std::string("non-finite coordinate"))
         << " (" << V(i, 0) << ", " << V(i, 1) << ", " << V(i, 2) << ")";
       throw InputError(s.str());
     }
@@ -405,7 +405,7 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
       std::ostringstream s;
       s.precision(17);
       s << "constraint target of vertex " << v << " (" << target.x() << ", " << target.y()
-        << ") is beyond the supported range (|u|, |v| <= 1e25)";
+        << ") is beyond " << supported_range("|u|, |v|", largest_coordinate);
       throw InputError(s.str());
     }
   }

@@ -25,7 +25,7 @@ PullPath::PullPath(const std::vector<Eigen::Vector2d>& from, const std::vector<E
   for (std::size_t i = 0; i < from.size(); ++i)
     if (!within_range(from[i], largest_working_coordinate) || !within_range(to[i], largest_working_coordinate))
       throw InputError("PullPath: point " + std::to_string(i) +
-                       " is not finite or beyond the supported range (|u|, |v| <= 1e100)");
+                       " is not finite or beyond " + supported_range("|u|, |v|", largest_working_coordinate));
   if (from.size() < 3) return;
   using K = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Vb = CGAL::Triangulation_vertex_base_with_info_2<int, K>;  // index into from/to

@@ -215,7 +215,7 @@ inline void validate(const Eigen::MatrixXi& F, const RestShape& rest, const Eige
       // Beyond it the least squares overflow (1e160 did).
       if (!within_range(X.row(v), largest_working_coordinate))
         throw InputError("remove_flips: vertex " + std::to_string(v) + " has a position that is not finite or " +
-                         "beyond the supported range (|x|, |y| <= 1e100)");
+                         "beyond " + supported_range("|x|, |y|", largest_working_coordinate));
       if (v == F(f, (c + 1) % 3))
         throw InputError("remove_flips: face " + std::to_string(f) + " repeats vertex " + std::to_string(v));
     }

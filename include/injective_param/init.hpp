@@ -78,7 +78,7 @@ inline Eigen::MatrixX2d tutte_embedding(const Eigen::MatrixXd& V, const Eigen::M
   for (Eigen::Index v = 0; v < V.rows(); ++v)
     if (!within_range(V.row(v), largest_coordinate))
       throw InputError("Tutte embedding: vertex " + std::to_string(v) +
-                       " is not finite or beyond the supported range (|x| <= 1e25)");
+                       " is not finite or beyond " + supported_range("|x|", largest_coordinate));
   const Topology topology = analyze_topology(F, n);
   if (!topology.is_disk()) throw InputError("Tutte embedding needs a disk: " + topology.why_not_disk());
   const std::vector<int>& loop = topology.boundary_loops.front();

@@ -43,6 +43,7 @@
 #include <Eigen/Core>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
+#include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
@@ -56,6 +57,15 @@ inline constexpr double largest_coordinate = 1e25;
 // fit_similarity, PullPath): past largest_coordinate, since a scaffold's box and a fitted layout
 // reach beyond the targets, and short of where the squares of differences overflow (1e154).
 inline constexpr double largest_working_coordinate = 1e100;
+// "the supported range (|u|, |v| <= 1e25)" for `coordinates` "|u|, |v|" and bound 1e25: messages
+// spell the bound from the constant they check against.
+inline std::string supported_range(const std::string& coordinates, double bound) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", bound);
+  std::string spelled = text;
+  if (const auto plus = spelled.find("e+"); plus != std::string::npos) spelled.erase(plus + 1, 1);
+  return "the supported range (" + coordinates + " <= " + spelled + ")";
+}
 // Every entry of x finite and of magnitude <= bound (allFinite first: maxCoeff may pass over a NaN).
 template <class Vector>
 bool within_range(const Vector& x, double bound) {

@@ -54,7 +54,7 @@ inline Similarity fit_similarity(const Eigen::MatrixX2d& UV, const ConstraintMap
                        std::to_string(UV.rows()) + " rows)");
     if (!within_range(target, largest_working_coordinate) || !within_range(UV.row(v), largest_working_coordinate))
       throw InputError("fit_similarity: the target or the position of constrained vertex " + std::to_string(v) +
-                       " is not finite or beyond the supported range (|u|, |v| <= 1e100)");
+                       " is not finite or beyond " + supported_range("|u|, |v|", largest_working_coordinate));
   }
   if (constraints.empty()) return T;
   const double k = static_cast<double>(constraints.size());
