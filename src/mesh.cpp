@@ -261,12 +261,16 @@ Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices) {
       boundary.emplace_back(h.from, h.from == h.lo ? h.hi : h.lo);
     } else if (j - i == 2) {
       const HalfEdge& g = halfedges[i + 1];
+      // h goes from->to at corner h.corner; g the other way, unless the two faces disagree on the
+      // orientation: glue the corners of the same vertex. Misoriented faces are glued too, so that
+      // a face wound the wrong way shows as that alone, not as non-manifold vertices around it.
+      const int h_from = 3 * h.face + h.corner, h_to = 3 * h.face + (h.corner + 1) % 3;
+      const int g_from = 3 * g.face + g.corner, g_to = 3 * g.face + (g.corner + 1) % 3;
       if (h.from == g.from) {
         if (t.num_misoriented_edges++ == 0) t.first_misoriented_edge[0] = h.lo, t.first_misoriented_edge[1] = h.hi;
+        corners.unite(h_from, g_from);
+        corners.unite(h_to, g_to);
       } else {
-        // h goes from->to at corner h.corner; g goes the other way: glue matching vertices.
-        const int h_from = 3 * h.face + h.corner, h_to = 3 * h.face + (h.corner + 1) % 3;
-        const int g_from = 3 * g.face + g.corner, g_to = 3 * g.face + (g.corner + 1) % 3;
         corners.unite(h_from, g_to);
         corners.unite(h_to, g_from);
       }
@@ -292,22 +296,32 @@ Topology analyze_topology(const Eigen::MatrixXi& F, int num_vertices) {
     if (referenced[v] && components.find(v) == v) ++t.num_components;
   t.euler_characteristic = t.num_referenced_vertices - t.num_edges + m;
 
-  // Walk boundary loops; a vertex with several outgoing boundary edges (non-manifold) just
-  // contributes several walks.
+  // Walk boundary loops along their faces' orientation; a vertex with several outgoing boundary
+  // edges (non-manifold) just contributes several walks. Where faces disagree on the orientation
+  // the directions mean nothing, and a face wound the wrong way on the boundary would break its
+  // loop in pieces: the edges are then walked either way.
   std::sort(boundary.begin(), boundary.end());
+  struct End { int from, to, edge; };  // edge: index into boundary
+  std::vector<End> ends;
+  for (int e = 0; e < static_cast<int>(boundary.size()); ++e) {
+    ends.push_back({boundary[e].first, boundary[e].second, e});
+    if (t.num_misoriented_edges > 0) ends.push_back({boundary[e].second, boundary[e].first, e});
+  }
+  std::sort(ends.begin(), ends.end(), [](const End& x, const End& y) { return std::tie(x.from, x.to, x.edge) < std::tie(y.from, y.to, y.edge); });
   std::vector<bool> used(boundary.size(), false);
-  auto next_unused = [&](int from) -> int {
-    auto it = std::lower_bound(boundary.begin(), boundary.end(), std::make_pair(from, -1));
-    for (; it != boundary.end() && it->first == from; ++it)
-      if (!used[it - boundary.begin()]) return static_cast<int>(it - boundary.begin());
-    return -1;
+  auto next_unused = [&](int from) -> const End* {
+    auto it = std::lower_bound(ends.begin(), ends.end(), from, [](const End& x, int v) { return x.from < v; });
+    for (; it != ends.end() && it->from == from; ++it)
+      if (!used[it->edge]) return &*it;
+    return nullptr;
   };
-  for (size_t start = 0; start < boundary.size(); ++start) {
+  for (int start = 0; start < static_cast<int>(boundary.size()); ++start) {
     if (used[start]) continue;
     std::vector<int> loop;
-    for (int e = static_cast<int>(start); e >= 0; e = next_unused(boundary[e].second)) {
-      used[e] = true;
-      loop.push_back(boundary[e].first);
+    const End first{boundary[start].first, boundary[start].second, start};
+    for (const End* e = &first; e; e = next_unused(e->to)) {
+      used[e->edge] = true;
+      loop.push_back(e->from);
     }
     t.boundary_loops.push_back(std::move(loop));
   }
@@ -394,7 +408,6 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
 
 void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const ConstraintMap& constraints) {
   check_faces(F, num_vertices, false);
-  using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_2;
   for (const auto& [v, target] : constraints) {
     if (v < 0 || v >= num_vertices)
       throw InputError("constrained vertex index " + std::to_string(v) + " out of range (mesh has " +
@@ -425,16 +438,6 @@ void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const Cons
         << "): no injective layout can meet both";
       throw InputError(s.str());
     }
-  std::array<Eigen::Vector2d, 3> t;
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    if (!constrained_triangle(F, f, constraints, t)) continue;
-    const CGAL::Orientation o =
-        CGAL::orientation(Point(t[0].x(), t[0].y()), Point(t[1].x(), t[1].y()), Point(t[2].x(), t[2].y()));
-    if (o != CGAL::LEFT_TURN)
-      throw InputError(face_string(F, f) + ": all three corners are constrained, to a " +
-                       (o == CGAL::COLLINEAR ? "degenerate (collinear)" : "clockwise") +
-                       " triangle; no flip-free layout can meet these constraints");
-  }
 }
 
 namespace {
@@ -472,24 +475,34 @@ void validate_target_span(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, co
 
 }  // namespace
 
-void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
+void validate_for_solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints) {
   // What it measures must be there: validate_disk_mesh and validate_constraints come first.
   check_shapes(&V, F, static_cast<int>(V.rows()));
-  if (!V.allFinite()) throw InputError("validate_layout_range: V has a non-finite coordinate (validate_disk_mesh first)");
+  if (!V.allFinite()) throw InputError("validate_for_solve: V has a non-finite coordinate (validate_disk_mesh first)");
   for (const auto& [v, target] : constraints)
     if (v < 0 || v >= V.rows() || !target.allFinite())
-      throw InputError("validate_layout_range: the constraint of vertex " + std::to_string(v) +
+      throw InputError("validate_for_solve: the constraint of vertex " + std::to_string(v) +
                        " is out of range or not finite (validate_constraints first)");
-  validate_target_span(V, F, constraints);
-  // A face constrained counter-clockwise but flat to rounding: its distortion would overflow.
+  // A face whose three corners are constrained: clockwise or collinear, no flip-free layout meets
+  // it (check still verifies a layout against it: it is then not injective); counter-clockwise but
+  // flat to rounding, its distortion would overflow.
+  using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_2;
   std::array<Eigen::Vector2d, 3> t;
   auto lifted = [&](int c) { return Eigen::Vector3d(t[c].x(), t[c].y(), 0); };
   for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    if (constrained_triangle(F, f, constraints, t) && has_zero_area(lifted(0), lifted(1), lifted(2)))
+    if (!constrained_triangle(F, f, constraints, t)) continue;
+    const CGAL::Orientation o =
+        CGAL::orientation(Point(t[0].x(), t[0].y()), Point(t[1].x(), t[1].y()), Point(t[2].x(), t[2].y()));
+    if (o != CGAL::LEFT_TURN)
+      throw InputError(face_string(F, f) + ": all three corners are constrained, to a " +
+                       (o == CGAL::COLLINEAR ? "degenerate (collinear)" : "clockwise") +
+                       " triangle; no flip-free layout can meet these constraints");
+    if (has_zero_area(lifted(0), lifted(1), lifted(2)))
       throw InputError(face_string(F, f) +
                        ": all three corners are constrained, to a triangle of zero area to rounding (height at "
                        "most 1e-14 of its longest edge); its distortion would overflow");
   }
+  validate_target_span(V, F, constraints);
 }
 
 }  // namespace injective_param

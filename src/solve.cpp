@@ -755,7 +755,7 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
   validate_solve_options(options);  // first: it is cheap
   std::vector<std::string> warnings = validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
-  validate_layout_range(V, F, constraints);
+  validate_for_solve(V, F, constraints);
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}, 1, {}};
   // A limit past the clock's range (about 292 years of nanoseconds from its epoch) is none: the
   // sum would overflow into the past and stop the run at once.

@@ -106,8 +106,12 @@ expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\
 printf '0 1 1\n38 1.0000000000000002 1\n' >"$TMP/ulp.txt"
 expect 1 "^error: .*ulp.txt: the 2 constraint targets span only 2.22e-16" -- "$CLI" solve "$EX/saddle.obj" "$TMP/ulp.txt" -o "$TMP/u.obj"
 expect 2 "^injective; .*residual .* over tolerance" -- "$CLI" check "$EX/saddle.obj" "$TMP/ulp.txt" "$TMP/s.obj"
-# check refuses what solve refuses, naming the file.
-expect 1 "^error: .*cw.txt: .*face 0.*clockwise" -- "$CLI" check "$EX/saddle.obj" "$TMP/cw.txt" "$TMP/s.obj"
+# A face constrained clockwise: solve refuses it, naming the file; check verifies a layout that
+# meets those targets (the saddle's layout mirrored, every face clockwise) and finds it not injective.
+awk '/^vt /{printf "vt %.17g %s\n", -$2, $3; next} {print}' "$TMP/s.obj" >"$TMP/mirror.obj"
+awk 'BEGIN {k = 0} /^vt /{if (k == 0 || k == 1 || k == 38) print k, $2, $3; k++}' "$TMP/mirror.obj" >"$TMP/cw_met.txt"
+expect 1 "^error: .*cw_met.txt: .*face 0.*clockwise" -- "$CLI" solve "$EX/saddle.obj" "$TMP/cw_met.txt" -o "$TMP/cw.obj"
+expect 2 "^NOT injective: [1-9][0-9]* flipped.*max constraint residual 0 " -- "$CLI" check "$EX/saddle.obj" "$TMP/cw_met.txt" "$TMP/mirror.obj"
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
 expect 1 "^error: .*--time-limit" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit -3
@@ -281,6 +285,14 @@ head -1 "$TMP/fd3.log" | grep -q '^KEEP$' && grep -q '"success": true' "$TMP/fd3
 # Silenced stdout stays silent: -o /dev/null >/dev/null puts nothing on stderr.
 [ -z "$("$CLI" solve "$S_OBJ" "$S_C" -o /dev/null 2>&1 >/dev/null)" ] && ok || ko "summary moved to stderr for -o /dev/null"
 expect 1 "^error: cannot write '/dev/stdout': standard output is closed" -- bash -c "exec '$CLI' solve '$S_OBJ' '$S_C' -o /dev/stdout >&-"
+# Whatever a command prints on stdout is checked once flushed: lost output is an error, not exit 0.
+expect 1 "^error: cannot write standard output: Bad file descriptor" -- bash -c "exec '$CLI' info '$S_OBJ' >&-"
+if [ -w /dev/full ]; then
+  expect 1 "^error: cannot write standard output: No space left on device" -- \
+    bash -c "'$CLI' check '$S_OBJ' '$S_C' '$TMP/s.obj' --json 2>&1 >/dev/full"
+  expect 1 "^error: cannot write standard output: No space left on device" -- \
+    bash -c "'$CLI' --version 2>&1 >/dev/full"
+fi
 # A non-blocking pipe as stdout: waited on, not cut at 64 KiB.
 python3 - "$CLI" "$S_OBJ" "$S_C" "$TMP" <<'PY' && ok || ko "-o /dev/stdout into a non-blocking pipe"
 import fcntl, os, subprocess, sys, time
@@ -323,6 +335,12 @@ bad_mesh quads.obj "first face 5 \(vertices 1, 7, 4\) \[the polygons were fan-tr
 printf 'ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\nelement face 2\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 2 0\n4 0 1 2 3\n3 1 4 2\n' >"$TMP/quad.ply"
 printf '0 0 0\n1 0 1\n2 1 1\n' >"$TMP/quad_cw.txt"
 expect 1 "^error: .*quad_cw.txt: .*face 0.*clockwise.*\[the polygons were fan-triangulated: face 0 is cut from the file's face 0 \(line 15\)\]" -- "$CLI" solve "$TMP/quad.ply" "$TMP/quad_cw.txt" -o "$TMP/quad_out.obj"
+# The report keeps the reader's warnings: its faces are the triangles cut from the polygons.
+"$CLI" solve "$TMP/quad.ply" "$EX/no_constraints.txt" -o "$TMP/quad_free.obj" --report "$TMP/quad_free.json" --quiet 2>/dev/null
+grep -q '"warnings": \[[^]]*fan-triangulated' "$TMP/quad_free.json" && ok || ko "the report of a polygon mesh's solve has no fan-triangulation warning"
+# check names the file's face too, verifying a layout that meets those targets (every face clockwise).
+printf 'v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 2 0\nvt 0 0\nvt 0 1\nvt 1 1\nvt 1 0\nvt 2 2\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\nf 2/2 5/5 3/3\n' >"$TMP/quad_cw.obj"
+expect 2 "^NOT injective: 3 flipped.*first: face 0.*\[the polygons were fan-triangulated: face 0 is cut from the file's face 0 \(line 15\)\]" -- "$CLI" check "$TMP/quad.ply" "$TMP/quad_cw.txt" "$TMP/quad_cw.obj"
 bad_mesh prop2.ply ":5: property 'x' of element 'vertex' is declared twice" "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float x\nend_header\n"
 
 summary cli_test

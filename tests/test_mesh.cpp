@@ -12,6 +12,7 @@
 using namespace injective_param;
 using Catch::Contains;
 using Catch::StartsWith;
+using Catch::Equals;
 
 namespace {
 
@@ -148,6 +149,41 @@ TEST_CASE("analyze_topology counts loops, components and Euler characteristic", 
     CHECK(t.num_misoriented_edges == 1);
     CHECK_THAT(t.why_not_disk(), Contains("opposite orientation") && Contains("(0, 1)"));
   }
+  SECTION("one face wound the wrong way is named as that alone") {
+    // Face 0 = (0, 1, 4) has boundary edge (0, 1): reversed, it breaks the loop's direction there.
+    for (const int f : {0, 1}) {
+      Eigen::MatrixXi T = F;
+      std::swap(T(f, 1), T(f, 2));
+      const Topology t = analyze_topology(T, 9);
+      CHECK(t.num_misoriented_edges == 2);
+      CHECK(t.num_nonmanifold_vertices == 0);
+      REQUIRE(t.num_boundary_loops == 1);
+      CHECK(t.boundary_loops[0].size() == 8);
+      CHECK(t.euler_characteristic == 1);
+      // Face 0 disagrees with faces 1 and 3 on (0, 4) and (1, 4); face 1 with faces 0 and 4 on
+      // (0, 4) and (3, 4).
+      CHECK_THAT(t.why_not_disk(), Equals("not a topological disk: 2 edge(s) whose two faces have opposite "
+                                          "orientation, first (0, 4)"));
+    }
+  }
+  SECTION("a Moebius strip: one boundary loop, Euler characteristic 0") {
+    // Four squares in a band, the last glued to the first with a half twist: bottom row 0..3, top
+    // row 5..8, and column 4 is column 0 flipped (its bottom is 5, its top 0; vertex 4 is unused).
+    // The faces disagree only across the glued edge (0, 5).
+    Eigen::MatrixXi T(8, 3);
+    auto bottom = [](int i) { return i == 4 ? 5 : i; };
+    auto top = [](int i) { return i == 4 ? 0 : 5 + i; };
+    for (int i = 0; i < 4; ++i) {
+      T.row(2 * i) << bottom(i), bottom(i + 1), top(i + 1);
+      T.row(2 * i + 1) << bottom(i), top(i + 1), top(i);
+    }
+    const Topology t = analyze_topology(T, 9);
+    CHECK(t.num_misoriented_edges == 1);
+    CHECK(t.num_nonmanifold_vertices == 0);
+    REQUIRE(t.num_boundary_loops == 1);
+    CHECK(t.boundary_loops[0].size() == 8);
+    CHECK(t.euler_characteristic == 0);
+  }
   SECTION("a face index out of range, or a face matrix of another width, is an InputError") {
     Eigen::MatrixXi T(2, 3);
     T << 0, 1, 2, 1, 3, 7;
@@ -224,7 +260,7 @@ TEST_CASE("validate_disk_mesh names bad vertices and faces", "[mesh]") {
   }
 }
 
-TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
+TEST_CASE("validate_constraints rejects meaningless constraint sets", "[mesh]") {
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;
   grid3(V, F);
@@ -233,17 +269,13 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
   // The shapes it reads, checked before reading them (a 2-column F was read past its end).
   CHECK_THROWS_WITH(validate_constraints(F.leftCols(2), 9, ok), Contains("3 columns"));
   CHECK_THROWS_WITH(validate_constraints(F, 4, ok), Contains("out of range"));
-  CHECK_THROWS_WITH(validate_layout_range(V.leftCols(2), F, ok), Contains("3 columns"));
+  CHECK_THROWS_WITH(validate_for_solve(V.leftCols(2), F, ok), Contains("3 columns"));
   CHECK_THROWS_WITH(vertices_in_faces(F, -1), Contains("negative vertex count"));
   CHECK_THROWS_WITH(vertices_in_faces(F.leftCols(2), 9), Contains("3 columns"));
   Eigen::MatrixXd holed = V;
   holed(1, 0) = std::numeric_limits<double>::quiet_NaN();
   CHECK_THROWS_WITH(build_mesh(holed, F), Contains("vertex 1 has a non-finite coordinate"));
 
-  ConstraintMap cw{{0, {0, 0}}, {1, {1, 1}}, {4, {1, 0}}};
-  REQUIRE_THROWS_WITH(validate_constraints(F, 9, cw), Contains("face 0") && Contains("clockwise"));
-  ConstraintMap flat{{0, {0, 0}}, {1, {1, 1}}, {4, {2, 2}}};
-  REQUIRE_THROWS_WITH(validate_constraints(F, 9, flat), Contains("face 0") && Contains("collinear"));
   ConstraintMap same{{2, {0.25, 0.5}}, {7, {0.25, 0.5}}};
   REQUIRE_THROWS_WITH(validate_constraints(F, 9, same), Contains("vertices 2 and 7"));
   ConstraintMap range{{9, {0, 0}}};
@@ -257,7 +289,7 @@ TEST_CASE("validate_constraints rejects infeasible constraint sets", "[mesh]") {
 
 }
 
-TEST_CASE("validate_layout_range refuses layouts below double precision or a finite energy", "[mesh]") {
+TEST_CASE("validate_for_solve refuses faces constrained clockwise and layouts below double precision or a finite energy", "[mesh]") {
   Eigen::MatrixXd V;
   Eigen::MatrixXi F;
   grid3(V, F);  // 2 units across
@@ -265,27 +297,35 @@ TEST_CASE("validate_layout_range refuses layouts below double precision or a fin
   // below double precision (one ulp apart: P0's boundary collapsed onto itself). `check` verifies
   // any layout exactly, so only solve() asks: validate_constraints takes them.
   ConstraintMap tiny{{0, {0, 0}}, {8, {1e-100, 1e-100}}};
-  REQUIRE_THROWS_WITH(validate_layout_range(V, F, tiny), Contains("span only 1e-100") && Contains("1e-25"));
+  REQUIRE_THROWS_WITH(validate_for_solve(V, F, tiny), Contains("span only 1e-100") && Contains("1e-25"));
   CHECK_NOTHROW(validate_constraints(F, 9, tiny));
   ConstraintMap ulp{{0, {1, 1}}, {8, {std::nextafter(1.0, 2.0), 1}}};
-  REQUIRE_THROWS_WITH(validate_layout_range(V, F, ulp), Contains("span only 2.22e-16 at 1 from the origin"));
+  REQUIRE_THROWS_WITH(validate_for_solve(V, F, ulp), Contains("span only 2.22e-16 at 1 from the origin"));
   CHECK_NOTHROW(validate_constraints(F, 9, ulp));
   ConstraintMap neither{{0, {1e20, 1e20}}, {8, {1e20 + 1e12, 1e20}}};  // 1e-8 of the distance: enough
-  CHECK_NOTHROW(validate_layout_range(V, F, neither));
+  CHECK_NOTHROW(validate_for_solve(V, F, neither));
   ConstraintMap small{{0, {0, 0}}, {8, {1e-20, 1e-20}}};  // small, but near the origin: fine
-  CHECK_NOTHROW(validate_layout_range(V, F, small));
+  CHECK_NOTHROW(validate_for_solve(V, F, small));
   ConstraintMap far_and_small{{0, {1e10, 0}}, {8, {1e10, 1e-26}}};
-  REQUIRE_THROWS_WITH(validate_layout_range(V, F, far_and_small),
+  REQUIRE_THROWS_WITH(validate_for_solve(V, F, far_and_small),
                       Contains("move them nearer the origin; and at least 1e-25: scale them up"));
   // One target keeps the mesh's own size: it must not be 1e9 times that far from the origin.
-  REQUIRE_THROWS_WITH(validate_layout_range(V, F, ConstraintMap{{4, {1e15, 1e15}}}),
+  REQUIRE_THROWS_WITH(validate_for_solve(V, F, ConstraintMap{{4, {1e15, 1e15}}}),
                       Contains("vertex 4") && Contains("mesh's size, 2"));
-  CHECK_NOTHROW(validate_layout_range(V, F, ConstraintMap{{4, {1e8, 1e8}}}));
-  CHECK_NOTHROW(validate_layout_range(V, F, ConstraintMap{}));
+  CHECK_NOTHROW(validate_for_solve(V, F, ConstraintMap{{4, {1e8, 1e8}}}));
+  CHECK_NOTHROW(validate_for_solve(V, F, ConstraintMap{}));
   // A face constrained counter-clockwise but flat to rounding: its energy would overflow.
   ConstraintMap thin{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-300}}};
-  REQUIRE_THROWS_WITH(validate_layout_range(V, F, thin), Contains("face 0") && Contains("zero area to rounding"));
+  REQUIRE_THROWS_WITH(validate_for_solve(V, F, thin), Contains("face 0") && Contains("zero area to rounding"));
   CHECK_NOTHROW(validate_constraints(F, 9, thin));
   ConstraintMap sliver{{0, {0, 0}}, {1, {1, 0}}, {4, {0.5, 1e-12}}};  // thin, but 100 times the bound
-  CHECK_NOTHROW(validate_layout_range(V, F, sliver));
+  CHECK_NOTHROW(validate_for_solve(V, F, sliver));
+  // A face constrained clockwise or exactly flat: no flip-free layout meets it, so solve refuses it
+  // (check verifies a layout against it all the same, and finds it not injective).
+  ConstraintMap cw{{0, {0, 0}}, {1, {1, 1}}, {4, {1, 0}}};
+  REQUIRE_THROWS_WITH(validate_for_solve(V, F, cw), Contains("face 0") && Contains("clockwise"));
+  CHECK_NOTHROW(validate_constraints(F, 9, cw));
+  ConstraintMap flat{{0, {0, 0}}, {1, {1, 1}}, {4, {2, 2}}};
+  REQUIRE_THROWS_WITH(validate_for_solve(V, F, flat), Contains("face 0") && Contains("collinear"));
+  CHECK_NOTHROW(validate_constraints(F, 9, flat));
 }

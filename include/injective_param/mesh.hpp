@@ -25,17 +25,17 @@
 //                                    edge). Returns warnings (unreferenced vertices, which get
 //                                    UV (0, 0)) for the caller to print.
 //   validate_constraints(F, n, C)    throws InputError for an index out of range, a vertex of no
-//                                    face, a target that is not finite or beyond 1e25, two
-//                                    vertices sharing a target, or a face whose three corners are
-//                                    constrained to a clockwise or collinear triangle.
-//   validate_layout_range(V, F, C)   what solve() adds (check does not: it verifies any layout
-//                                    exactly): throws InputError when the layout would be too
-//                                    small for double precision or a finite energy. Two or more
-//                                    targets must span >= 1e-25 and >= 1e-9 of their distance
-//                                    from the origin (largest |u| or |v|); a single target must
-//                                    lie within 1e9 times the mesh's size of the origin; no face
-//                                    may be constrained to a triangle flat to rounding
-//                                    (has_zero_area).
+//                                    face, a target that is not finite or beyond 1e25, or two
+//                                    vertices sharing a target.
+//   validate_for_solve(V, F, C)      what solve() adds (check does not: it verifies any layout
+//                                    exactly): throws InputError for a face whose three corners
+//                                    are constrained to a clockwise or collinear triangle (no
+//                                    flip-free layout meets it), and when the layout would be too
+//                                    small for double precision or a finite energy: no face may
+//                                    be constrained to a triangle flat to rounding (has_zero_area);
+//                                    two or more targets must span >= 1e-25 and >= 1e-9 of their
+//                                    distance from the origin (largest |u| or |v|); a single
+//                                    target must lie within 1e9 times the mesh's size of the origin.
 #pragma once
 
 #include <injective_param/errors.hpp>
@@ -128,6 +128,6 @@ bool has_zero_area(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eig
 bool turns_along(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
                  const Eigen::Vector3d& unit_normal);
 void validate_constraints(const Eigen::MatrixXi& F, int num_vertices, const ConstraintMap& constraints);
-void validate_layout_range(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints);
+void validate_for_solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints);
 
 }  // namespace injective_param

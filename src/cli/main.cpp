@@ -1,6 +1,6 @@
 // injective-param — command-line front end. Exit codes: 0 success, 1 bad input or usage (or out
-// of memory), 2 ran but the layout is not certified (not injective or a constraint is not met),
-// 3 internal error.
+// of memory, or an output that cannot be written), 2 ran but the layout is not certified (not
+// injective or a constraint is not met), 3 internal error.
 #include <injective_param/injective_param.hpp>
 #include <injective_param/report.hpp>
 
@@ -51,8 +51,8 @@ const char* kMainHelp =
     "\n"
     "Run 'injective-param <command> --help' (or 'injective-param help <command>') for a command's\n"
     "options.\n"
-    "Exit codes: 0 success, 1 bad input or usage (or out of memory), 2 layout not certified,\n"
-    "3 internal error.\n"
+    "Exit codes: 0 success, 1 bad input or usage (or out of memory, or an output that cannot be\n"
+    "written, standard output included), 2 layout not certified, 3 internal error.\n"
     "'injective-param --version' prints the version.\n";
 
 const char* kSolveHelp =
@@ -64,7 +64,8 @@ const char* kSolveHelp =
     "listed in CONSTRAINTS (lines 'vertex u v', 0-based file order) sits exactly at its target,\n"
     "with low symmetric Dirichlet distortion, and certifies it with exact predicates.\n"
     "Exit 0 when certified, 2 when not (the files are still written and the report says why),\n"
-    "1 for bad input or usage (or out of memory), 3 for an internal error.\n"
+    "1 for bad input or usage (or out of memory, or an output that cannot be written), 3 for an\n"
+    "internal error.\n"
     "\n"
     "  -o, --output OUT.obj   the layout: MESH's vertex positions (the same doubles; colours and w\n"
     "                         dropped), one vt per vertex, f a/a b/b c/c\n"
@@ -92,7 +93,7 @@ const char* kInfoHelp =
     "components of MESH (OBJ, OFF or PLY), whether it is a topological disk (and why not), and\n"
     "whether solve and tutte accept it (and why not: a face of zero area, coordinates out of range).\n"
     "Exit 0 when MESH was read, a disk or not; 1 when it cannot be read or for bad usage (or\n"
-    "out of memory), 3 for an internal error.\n";
+    "out of memory, or a standard output that cannot be written), 3 for an internal error.\n";
 
 const char* kTutteHelp =
     "usage: injective-param tutte MESH -o OUT.obj [--weights mean-value|uniform]\n"
@@ -100,7 +101,8 @@ const char* kTutteHelp =
     "Maps the boundary of the disk MESH onto a circle and every interior vertex to a weighted\n"
     "average of its neighbours, writes the layout as OUT.obj (one vt per vertex) and prints its\n"
     "exact certificate. Exit 0 when certified injective, 2 when not (OUT.obj is still written),\n"
-    "1 for bad input or usage (or out of memory), 3 for an internal error.\n"
+    "1 for bad input or usage (or out of memory, or an output that cannot be written), 3 for an\n"
+    "internal error.\n"
     "\n"
     "  -o, --output OUT.obj    result file (never one of the inputs)\n"
     "  --weights W             mean-value (default) or uniform\n";
@@ -112,7 +114,7 @@ const char* kCheckHelp =
     "with exact predicates: no flipped or degenerate triangle, a simple boundary, and every\n"
     "constraint of CONSTRAINTS (lines 'vertex u v') met to T relative to the layout's size.\n"
     "Exit 0 when injective and every constraint holds, 2 when not, 1 for bad input or usage (or\n"
-    "out of memory), 3 for an internal error.\n"
+    "out of memory, or a standard output that cannot be written), 3 for an internal error.\n"
     "\n"
     "  --json          print the certificate as JSON on stdout\n"
     "  --tolerance T   relative constraint tolerance (default 1e-9)\n";
@@ -212,12 +214,12 @@ ip::MeshData load_disk_mesh(const std::string& path) {
 }
 
 // Reads CONSTRAINTS for `mesh` and refuses what solve() would refuse, naming the file.
-// for_solve: also what only solve() refuses (validate_layout_range); check verifies any layout.
+// for_solve: also what only solve() refuses (validate_for_solve); check verifies any layout.
 ip::ConstraintMap load_constraints(const std::string& path, const ip::MeshData& mesh, bool for_solve) {
   const ip::ConstraintMap constraints = ip::read_constraints(path, static_cast<int>(mesh.V.rows()));
   try {
     ip::validate_constraints(mesh.F, static_cast<int>(mesh.V.rows()), constraints);
-    if (for_solve) ip::validate_layout_range(mesh.V, mesh.F, constraints);
+    if (for_solve) ip::validate_for_solve(mesh.V, mesh.F, constraints);
   } catch (const ip::InputError& e) {
     throw ip::InputError(path + ": " + with_file_faces(e.what(), mesh));
   }
@@ -371,7 +373,12 @@ int cmd_solve(int argc, char** argv) {
 
   const ip::Result result = ip::solve(mesh.V, mesh.F, constraints, options);
   ip::write_obj(output, mesh.V, mesh.F, result.uv);
-  if (!report.empty()) ip::write_text_file(report, ip::to_json(result));
+  if (!report.empty()) {
+    // The reader's warnings too (polygons fan-triangulated: the report's faces are triangles).
+    ip::Result reported = result;
+    reported.warnings.insert(reported.warnings.begin(), mesh.warnings.begin(), mesh.warnings.end());
+    ip::write_text_file(report, ip::to_json(reported));
+  }
   if (!svg.empty()) ip::write_svg(svg, mesh.F, result.uv, constraints);
   if (!args.has("--quiet")) {
     std::ostream& summary = summary_to_stderr(outputs) ? std::cerr : std::cout;
@@ -483,8 +490,9 @@ int cmd_check(int argc, char** argv) {
   const int n = static_cast<int>(mesh.V.rows());
   // The constraints solve would refuse as meaningless are refused here too: e.g. the layout of a
   // vertex of no face is not read (a result's UVs come from face corners), so a constraint on one
-  // could only be judged against a made-up (0, 0). Not the solver's precision limit
-  // (validate_layout_range): exact predicates verify any layout.
+  // could only be judged against a made-up (0, 0). Not what validate_for_solve adds (a face
+  // constrained clockwise, the solver's precision limits): exact predicates verify any layout,
+  // and a layout meeting a clockwise face's targets is simply not injective.
   const ip::ConstraintMap constraints = load_constraints(constraints_path, mesh, false);
   ip::ReadOptions read_uv;
   read_uv.read_uv = true;
@@ -499,8 +507,18 @@ int cmd_check(int argc, char** argv) {
 
   const ip::Certificate certificate = ip::verify(mesh.V, mesh.F, *result.UV, constraints, options);
   if (args.has("--json")) std::cout << ip::to_json(certificate) << "\n";
-  else std::cout << certificate.summary() << "\n";
+  else std::cout << with_file_faces(certificate.summary(), mesh) << "\n";
   return certificate.success() ? kExitSuccess : kExitNotCertified;
+}
+
+// What went to stdout is buffered: a full disk or a closed stdout shows only once it is flushed.
+// A command whose stdout was lost (check --json's certificate, say) has not done what it was asked.
+int flushed(int code) {
+  errno = 0;
+  if (std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout.good()) return code;
+  const int why = errno;
+  std::cerr << "error: cannot write standard output" << (why ? std::string(": ") + std::strerror(why) : "") << "\n";
+  return kExitBadInput;
 }
 
 }  // namespace
@@ -525,22 +543,22 @@ int main(int argc, char** argv) {
     if (command == "help" && argc == 3 && commands.count(argv[2])) {
       char help_flag[] = "--help";
       char* args[] = {argv[0], argv[2], help_flag, nullptr};
-      return commands.at(argv[2])(3, args);
+      return flushed(commands.at(argv[2])(3, args));
     }
     if (argc > 2) {
       std::cerr << "error: help takes one command name (solve, info, tutte or check)\n\n" << kMainHelp;
       return kExitBadInput;
     }
-    return std::cout << kMainHelp, kExitSuccess;
+    return std::cout << kMainHelp, flushed(kExitSuccess);
   }
-  if (command == "--version") return std::cout << "injective-param 0.1.0\n", kExitSuccess;
+  if (command == "--version") return std::cout << "injective-param 0.1.0\n", flushed(kExitSuccess);
   const auto it = commands.find(command);
   if (it == commands.end()) {
     std::cerr << "error: unknown command '" << command << "'\n\n" << kMainHelp;
     return kExitBadInput;
   }
   try {
-    return it->second(argc, argv);
+    return flushed(it->second(argc, argv));
   } catch (const ip::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return kExitBadInput;
