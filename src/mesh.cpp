@@ -380,7 +380,8 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
       s << "every vertex of a face is at the same point (" << V(F(0, 0), 0) << ", " << V(F(0, 0), 1) << ", "
         << V(F(0, 0), 2) << ") in double precision: the mesh has no extent";
     else
-      s << "the mesh's extent " << extent << " is below the supported range (>= 1e-25): scale it up";
+      s << "the mesh's extent " << extent << " is below the supported range (>= " << shortest_decimal(kSmallestExtent)
+        << "): scale it up";
     throw InputError(s.str());
   }
 
@@ -392,7 +393,8 @@ std::vector<std::string> validate_disk_mesh(const Eigen::MatrixXd& V, const Eige
       if (zero_area++ == 0) first_zero = f;
   if (zero_area > 0)
     throw InputError(std::to_string(zero_area) +
-                     " face(s) with zero 3D area, to rounding (height at most 1e-14 of the longest edge), first " +
+                     " face(s) with zero 3D area, to rounding (height at most " + shortest_decimal(kFlatToRounding) +
+                     " of the longest edge), first " +
                      face_string(F, first_zero));
 
   std::vector<std::string> warnings;
@@ -457,17 +459,19 @@ void validate_target_span(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, co
     s << "the " << constraints.size() << " constraint targets span only " << span;
     if (too_close)
       s << " at " << distance << " from the origin (largest |u| or |v|): too close together for the layout "
-        << "between them in double precision (the span must be at least 1e-9 of that distance; move them nearer "
-        << "the origin" << (too_small ? "; and at least 1e-25: scale them up" : "") << ")";
+        << "between them in double precision (the span must be at least " << shortest_decimal(kSmallestLayoutSpan)
+        << " of that distance; move them nearer the origin"
+        << (too_small ? "; and at least " + shortest_decimal(kSmallestExtent) + ": scale them up" : "") << ")";
     else
-      s << ": below the supported range (>= 1e-25; scale them up)";
+      s << ": below the supported range (>= " << shortest_decimal(kSmallestExtent) << "; scale them up)";
   } else {
     // One target only translates P0, which keeps about the mesh's own size.
     const double size = face_vertex_extent(V, F);
     if (size >= kSmallestLayoutSpan * distance) return;
     s << "the target of vertex " << constraints.begin()->first << " is " << distance
       << " from the origin (largest |u| or |v|), but the layout around it is only about the mesh's size, " << size
-      << ": too small beside that distance for double precision (at least 1e-9 of it; move the target nearer the "
+      << ": too small beside that distance for double precision (at least " << shortest_decimal(kSmallestLayoutSpan)
+      << " of it; move the target nearer the "
          "origin or scale the mesh up)";
   }
   throw InputError(s.str());
@@ -500,7 +504,7 @@ void validate_for_solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, cons
     if (has_zero_area(lifted(0), lifted(1), lifted(2)))
       throw InputError(face_string(F, f) +
                        ": all three corners are constrained, to a triangle of zero area to rounding (height at "
-                       "most 1e-14 of its longest edge); its distortion would overflow");
+                       "most " + shortest_decimal(kFlatToRounding) + " of its longest edge); its distortion would overflow");
   }
   validate_target_span(V, F, constraints);
 }

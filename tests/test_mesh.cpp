@@ -97,8 +97,19 @@ TEST_CASE("analyze_topology counts loops, components and Euler characteristic", 
   CHECK(disk.num_edges == 16);
   CHECK(disk.euler_characteristic == 1);
   REQUIRE(disk.boundary_loops.size() == 1);
-  CHECK(disk.boundary_loops[0].size() == 8);
-  CHECK(std::find(disk.boundary_loops[0].begin(), disk.boundary_loops[0].end(), 4) == disk.boundary_loops[0].end());
+  CHECK(disk.boundary_loops[0] == std::vector<int>{0, 1, 2, 5, 8, 7, 6, 3});  // CCW, as its faces run
+  // Each consecutive pair of `loop` (the last with the first) is an edge of exactly one face of T.
+  auto walks_boundary_edges = [](const Eigen::MatrixXi& T, const std::vector<int>& loop) {
+    for (size_t k = 0; k < loop.size(); ++k) {
+      const int a = loop[k], b = loop[(k + 1) % loop.size()];
+      int faces = 0;
+      for (Eigen::Index f = 0; f < T.rows(); ++f)
+        for (int c = 0; c < 3; ++c)
+          faces += (T(f, c) == a && T(f, (c + 1) % 3) == b) || (T(f, c) == b && T(f, (c + 1) % 3) == a);
+      if (faces != 1) return false;
+    }
+    return true;
+  };
 
   SECTION("closed tetrahedron") {
     Eigen::MatrixXi T(4, 3);
@@ -159,12 +170,23 @@ TEST_CASE("analyze_topology counts loops, components and Euler characteristic", 
       CHECK(t.num_nonmanifold_vertices == 0);
       REQUIRE(t.num_boundary_loops == 1);
       CHECK(t.boundary_loops[0].size() == 8);
+      CHECK(walks_boundary_edges(T, t.boundary_loops[0]));
       CHECK(t.euler_characteristic == 1);
       // Face 0 disagrees with faces 1 and 3 on (0, 4) and (1, 4); face 1 with faces 0 and 4 on
       // (0, 4) and (3, 4).
       CHECK_THAT(t.why_not_disk(), Equals("not a topological disk: 2 edge(s) whose two faces have opposite "
                                           "orientation, first (0, 4)"));
     }
+  }
+  SECTION("beside a misoriented component, a consistent one keeps its loop's direction") {
+    Eigen::MatrixXi T(F.rows() + 2, 3);
+    T.topRows(F.rows()) = F;
+    T.bottomRows(2) << 9, 10, 11, 9, 10, 12;  // two faces disagreeing on (9, 10)
+    const Topology t = analyze_topology(T, 13);
+    CHECK(t.num_misoriented_edges == 1);
+    REQUIRE(t.num_boundary_loops == 2);
+    CHECK(t.boundary_loops[0] == std::vector<int>{0, 1, 2, 5, 8, 7, 6, 3});
+    CHECK(walks_boundary_edges(T, t.boundary_loops[1]));
   }
   SECTION("a Moebius strip: one boundary loop, Euler characteristic 0") {
     // Four squares in a band, the last glued to the first with a half twist: bottom row 0..3, top
@@ -182,6 +204,7 @@ TEST_CASE("analyze_topology counts loops, components and Euler characteristic", 
     CHECK(t.num_nonmanifold_vertices == 0);
     REQUIRE(t.num_boundary_loops == 1);
     CHECK(t.boundary_loops[0].size() == 8);
+    CHECK(walks_boundary_edges(T, t.boundary_loops[0]));
     CHECK(t.euler_characteristic == 0);
   }
   SECTION("a face index out of range, or a face matrix of another width, is an InputError") {
@@ -258,6 +281,16 @@ TEST_CASE("validate_disk_mesh names bad vertices and faces", "[mesh]") {
     two << 0, 1, 2, 5, 6, 7;
     REQUIRE_THROWS_WITH(validate_disk_mesh(V, two), Contains("2 connected components"));
   }
+}
+
+TEST_CASE("shortest_decimal spells a bound as a reader writes it", "[mesh]") {
+  CHECK(shortest_decimal(1e25) == "1e25");
+  CHECK(shortest_decimal(1e100) == "1e100");
+  CHECK(shortest_decimal(1e-9) == "1e-9");
+  CHECK(shortest_decimal(1e-25) == "1e-25");
+  CHECK(shortest_decimal(0.02) == "0.02");
+  CHECK(shortest_decimal(1.2345678e25) == "1.2345678e25");  // every digit that reads back
+  CHECK(supported_range("|x|", largest_coordinate) == "the supported range (|x| <= 1e25)");
 }
 
 TEST_CASE("validate_constraints rejects meaningless constraint sets", "[mesh]") {

@@ -43,7 +43,7 @@
 #include <Eigen/Core>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
-#include <cstdio>
+#include <charconv>
 #include <map>
 #include <string>
 #include <vector>
@@ -57,14 +57,22 @@ inline constexpr double largest_coordinate = 1e25;
 // fit_similarity, PullPath): past largest_coordinate, since a scaffold's box and a fitted layout
 // reach beyond the targets, and short of where the squares of differences overflow (1e154).
 inline constexpr double largest_working_coordinate = 1e100;
-// "the supported range (|u|, |v| <= 1e25)" for `coordinates` "|u|, |v|" and bound 1e25: messages
-// spell the bound from the constant they check against.
-inline std::string supported_range(const std::string& coordinates, double bound) {
+// x in the fewest digits that read back as x, its exponent as a reader writes it ("1e25",
+// "1e-9", "0.02"): messages spell the bounds from the constants they check against.
+inline std::string shortest_decimal(double x) {
   char text[32];
-  std::snprintf(text, sizeof text, "%g", bound);
-  std::string spelled = text;
-  if (const auto plus = spelled.find("e+"); plus != std::string::npos) spelled.erase(plus + 1, 1);
-  return "the supported range (" + coordinates + " <= " + spelled + ")";
+  std::string s(text, std::to_chars(text, text + sizeof text, x).ptr);
+  if (auto digit = s.find('e'); digit != std::string::npos) {  // "e+25" -> "e25", "e-09" -> "e-9"
+    ++digit;
+    if (s[digit] == '+') s.erase(digit, 1);
+    else if (s[digit] == '-') ++digit;
+    while (digit + 1 < s.size() && s[digit] == '0') s.erase(digit, 1);
+  }
+  return s;
+}
+// "the supported range (|u|, |v| <= 1e25)" for `coordinates` "|u|, |v|" and bound 1e25.
+inline std::string supported_range(const std::string& coordinates, double bound) {
+  return "the supported range (" + coordinates + " <= " + shortest_decimal(bound) + ")";
 }
 // Every entry of x finite and of magnitude <= bound (allFinite first: maxCoeff may pass over a NaN).
 template <class Vector>
@@ -107,7 +115,9 @@ struct Topology {
   int first_nonmanifold_vertex = -1;
   int num_duplicate_faces = 0;     // faces with the same three corners as an earlier face
   int first_duplicate_face[2] = {-1, -1};  // (earlier face, the face repeating it)
-  std::vector<std::vector<int>> boundary_loops;  // each in face orientation (CCW for a CCW mesh)
+  std::vector<std::vector<int>> boundary_loops;  // each in face orientation (CCW for a CCW mesh);
+                                                 // where faces disagree on it, each loop follows the
+                                                 // face of its first edge
   bool is_disk() const {
     return num_duplicate_faces == 0 && num_nonmanifold_edges == 0 && num_misoriented_edges == 0 &&
            num_nonmanifold_vertices == 0 && num_components == 1 &&

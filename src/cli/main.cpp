@@ -455,7 +455,7 @@ int cmd_tutte(int argc, char** argv) {
   const Eigen::MatrixX2d UV = ip::tutte_embedding(data.V, data.F, options);
   const ip::Certificate certificate = ip::verify(data.V, data.F, UV, {});
   ip::write_obj(output, data.V, data.F, UV);
-  (summary_to_stderr({output}) ? std::cerr : std::cout) << "wrote " << output << "\n" << certificate.summary() << "\n";
+  (summary_to_stderr({output}) ? std::cerr : std::cout) << "wrote " << output << "\n" << with_file_faces(certificate.summary(), data) << "\n";
   return certificate.success() ? kExitSuccess : kExitNotCertified;
 }
 
@@ -513,6 +513,7 @@ int cmd_check(int argc, char** argv) {
 
 // What went to stdout is buffered: a full disk or a closed stdout shows only once it is flushed.
 // A command whose stdout was lost (check --json's certificate, say) has not done what it was asked.
+// (A write that failed before, when the buffer filled, leaves the error flag but maybe no errno.)
 int flushed(int code) {
   errno = 0;
   if (std::fflush(stdout) == 0 && !std::ferror(stdout) && std::cout.good()) return code;
