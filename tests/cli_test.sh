@@ -292,6 +292,8 @@ if [ -w /dev/full ]; then
     bash -c "'$CLI' check '$S_OBJ' '$S_C' '$TMP/s.obj' --json 2>&1 >/dev/full"
   expect 1 "^error: cannot write standard output: No space left on device" -- \
     bash -c "'$CLI' --version 2>&1 >/dev/full"
+else
+  skip "a full disk as standard output: /dev/full is not writable here"
 fi
 # A non-blocking pipe as stdout: waited on, not cut at 64 KiB.
 python3 - "$CLI" "$S_OBJ" "$S_C" "$TMP" <<'PY' && ok || ko "-o /dev/stdout into a non-blocking pipe"
@@ -316,6 +318,8 @@ if [ "$(id -u)" = 0 ] && id nobody >/dev/null 2>&1; then
   chown nobody "$TMP/owned.obj" && chmod 4754 "$TMP/owned.obj"
   "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/owned.obj" --quiet >/dev/null 2>&1
   [ "$(stat -c '%U %a' "$TMP/owned.obj")" = "nobody 754" ] && ok || ko "owner or mode of a rewritten file: $(stat -c '%U %a' "$TMP/owned.obj")"
+else
+  skip "the owner and set-id bits of a rewritten file: needs root and a user 'nobody'"
 fi
 
 # --- inputs that are not text, or not what they say ---

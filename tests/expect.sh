@@ -1,8 +1,11 @@
 # Sourced by the shell tests (cli_test.sh, bench/corpus_tool_test.sh): counters and checks.
 passed=0
 failed=0
+skipped=0
 ok() { passed=$((passed + 1)); }
 ko() { failed=$((failed + 1)); echo "FAIL: $1"; }
+# A check this machine cannot make (no /dev/full, not root): said, and counted, not passed.
+skip() { skipped=$((skipped + 1)); echo "SKIPPED: $1"; }
 
 # expect CODE PATTERN -- command...: exit code CODE and combined output matching PATTERN (an
 # extended regular expression); a command that runs over a minute counts as a hang.
@@ -23,6 +26,6 @@ expect() {
 
 # The last line of a test script: the counts, and its exit status.
 summary() {
-  echo "$1: $passed passed, $failed failed"
+  echo "$1: $passed passed, $failed failed$([ "$skipped" -gt 0 ] && echo ", $skipped skipped")"
   [ "$failed" -eq 0 ]
 }
