@@ -161,7 +161,7 @@ struct Pipeline {
   // (the first and the restarts'). Farthest first needs two constrained vertices to make groups of.
   // Without constraints too: a P0 with flips (rounding in the Tutte solve) takes the same path.
   int most_attempts() const {
-    const std::size_t routes = 1 + takes(Route::farthest_first) + takes(Route::turning);
+    const std::size_t routes = 1 + takes(Route::farthest_first) + takes(Route::turning) + takes(Route::handles);
     const std::size_t pulls = options.pull_methods.size() * routes * options.pull_strengths.size();
     return static_cast<int>((1 + pulls) * (1 + options.restart_inits.size()));
   }
@@ -245,6 +245,7 @@ struct Pipeline {
     straight,        // every constrained vertex straight to its target
     farthest_first,  // the farthest constrained vertices first, the others join in groups
     turning,         // along PullPath's as-rigid-as-possible paths
+    handles,         // each constrained vertex with its rings carried along as a rigid handle
   };
 
   // Whether `route` has waypoints (see below), and so pulls of its own: the straight pulls always
@@ -252,6 +253,7 @@ struct Pipeline {
   bool takes(Route route) const {
     if (route == Route::farthest_first) return constraints.size() > 1 && options.pull_groups > 1;
     if (route == Route::turning) return options.pull_path_steps > 1;
+    if (route == Route::handles) return options.pull_handle_rings > 0;
     return true;
   }
 
@@ -275,6 +277,44 @@ struct Pipeline {
         for (std::size_t j = 0; j < count; ++j) goal.emplace(by_distance[j].second, constraints.at(by_distance[j].second));
         previous = count;
       }
+    } else if (route == Route::handles && options.pull_handle_rings > 0) {
+      // Handles: the constrained vertices at their targets, and the vertices within
+      // pull_handle_rings rings of one (of one only: those between two stay free) at their
+      // offsets from it in P, then the last leg pulls the constrained vertices alone.
+      // Why: pulled alone, a vertex runs ahead of its fan (the plane's elastic response to a point
+      // force is singular at the point) and leaves it drawn out behind into a spike of long
+      // edges. An edge stays straight, so a spike walls off the way of any vertex whose target is
+      // beyond it (held-out bear_bis-patch1.dense.1: with the other 76 constraints met, pulling
+      // the last one home stalls 0.04 of an edge short, pressed against a bundle of such edges
+      // with its target on the far side). A handle keeps the fan's shape on the way.
+      const int n = static_cast<int>(P.rows());
+      std::vector<std::vector<int>> neighbours(n);
+      for (Eigen::Index f = 0; f < F.rows(); ++f)
+        for (int c = 0; c < 3; ++c) {
+          const int a = F(f, c), b = F(f, (c + 1) % 3);
+          neighbours[a].push_back(b), neighbours[b].push_back(a);
+        }
+      std::vector<int> owner(n, -1);  // the constrained vertex whose handle holds it; -2: more than one
+      std::vector<int> reached_from(n, -1);
+      for (const auto& [v, target] : constraints) owner[v] = v;
+      for (const auto& [v, target] : constraints) {
+        std::vector<int> ring{v};
+        reached_from[v] = v;
+        for (int r = 0; r < options.pull_handle_rings && !ring.empty(); ++r) {
+          std::vector<int> next;
+          for (int u : ring)
+            for (int w : neighbours[u])
+              if (reached_from[w] != v) {
+                reached_from[w] = v, next.push_back(w);
+                if (owner[w] != w) owner[w] = owner[w] == -1 ? v : -2;  // a constrained vertex owns itself
+              }
+          ring.swap(next);
+        }
+      }
+      ConstraintMap& goal = goals.emplace_back(constraints);
+      for (int w = 0; w < n; ++w)
+        if (owner[w] >= 0 && !constraints.count(w))
+          goal.emplace(w, constraints.at(owner[w]) + (P.row(w) - P.row(owner[w])).transpose());
     } else if (route == Route::turning && options.pull_path_steps > 1) {
       std::vector<Eigen::Vector2d> from, to;
       for (const auto& [v, target] : constraints) from.push_back(P.row(v).transpose()), to.push_back(target);
@@ -298,10 +338,11 @@ struct Pipeline {
   // over all), stalls the straight pulls on that extension's folds, and only later routes certify:
   // scaling L2 20–24 s against 2.3, L3 200–290 s against 15. Nor does dragging each constrained
   // vertex's 2- or 5-ring along (targets at their current offsets) shorten the pull: scaling L4,
-  // 36 and 54 iterations against 36. What cuts its steps short is one to five interior triangles 1–7
-  // rings from a pulled vertex (L3), and neither starting the line search at 0.95 of the flip-free
-  // bound instead of 0.8 (L4: 37 iterations) nor damping the step per vertex near them (hundreds of
-  // new flips) gives longer steps.
+  // 36 and 54 iterations against 36 (Route::handles drags the 1-ring for another reason). What
+  // cuts its steps short is one to five interior triangles 1–7 rings from a pulled vertex (L3),
+  // and neither starting the line search at 0.95 of the flip-free bound instead of 0.8 (L4: 37
+  // iterations) nor damping the step per vertex near them (hundreds of new flips) gives longer
+  // steps.
   int pull_then_snap(Eigen::MatrixX2d P, const std::vector<Eigen::Vector2d>& targets, SdMethod method,
                      double strength, const std::vector<ConstraintMap>& goals, Eigen::MatrixX2d& W, Scaffold& S,
                      Eigen::MatrixXi& union_F, RestShape& rest) {
@@ -411,7 +452,8 @@ struct Pipeline {
     // constrained vertex dragged many rings away from its neighbours), pulls from the fitted P0
     // through injective layouts instead, harder each time, by every route with each step rule of
     // Options::pull_methods in turn.
-    Goals routes[3] = {{Route::straight, {}, {}}, {Route::farthest_first, {}, {}}, {Route::turning, {}, {}}};
+    Goals routes[4] = {{Route::straight, {}, {}}, {Route::farthest_first, {}, {}}, {Route::turning, {}, {}},
+                       {Route::handles, {}, {}}};
     std::vector<Attempt> attempts(1);
     // No flip to remove: the jump certifies, and a pull started beside it would only hold it up
     // (joining a cancelled pull waits for its current Newton step).
@@ -738,6 +780,8 @@ void validate_solve_options(const Options& options) {
   require_option(options.pull_groups <= 1000, "Options::pull_groups", "must be at most 1000", options.pull_groups);
   require_option(options.pull_path_steps <= 1000, "Options::pull_path_steps", "must be at most 1000",
                  options.pull_path_steps);
+  require_option(options.pull_handle_rings >= 0 && options.pull_handle_rings <= 1000, "Options::pull_handle_rings",
+                 "must be 0 to 1000", options.pull_handle_rings);
   for (std::size_t i = 0; i < options.pull_methods.size(); ++i)
     require_option(is_sd_method(options.pull_methods[i]), entry("Options::pull_methods", i),
                    "must be ProjectedNewton, Slim or Hybrid", static_cast<int>(options.pull_methods[i]));

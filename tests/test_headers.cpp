@@ -84,6 +84,7 @@ TEST_CASE("docs/defaults.md gives the defaults the headers have", "[headers]") {
       {"Options.pull_strengths", written(o.pull_strengths)},
       {"Options.pull_groups", written(o.pull_groups)},
       {"Options.pull_path_steps", written(o.pull_path_steps)},
+      {"Options.pull_handle_rings", written(o.pull_handle_rings)},
       {"Options.pull_methods", written(o.pull_methods)},
       {"Options.compare_routes_above", written(o.compare_routes_above)},
       {"Options.restart_inits", written(o.restart_inits)},

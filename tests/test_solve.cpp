@@ -188,9 +188,10 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
         }
   Options options;
   options.pull_strengths = {1, 4};
-  // One "pull" stage per attempt: no farthest-first groups, no turning legs; one P0.
+  // One "pull" stage per attempt: no farthest-first groups, no turning legs, no handles; one P0.
   options.pull_groups = 1;
   options.pull_path_steps = 1;
+  options.pull_handle_rings = 0;
   options.restart_inits = {};
   // Flips left by each attempt: the jump, then one pull per strength with projected Newton steps
   // and one with Hybrid's (the default pull_methods), each followed by flip removal.
@@ -354,7 +355,8 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   // Seven vertices of bumpy_square.obj trade places: each target is the position of another one
   // in a reference layout (the benchmark's `fold` regime, seed 1). With Hybrid's steps the jump,
   // the straight pulls and the turning paths all leave folds; pulling the farthest travellers
-  // first certifies it. (Newton's straight pulls certify it at once.)
+  // first certifies it, and so does carrying each one's 1-ring along. (Newton's straight pulls
+  // certify it at once.)
   const Example e = load("bumpy_square.obj");
   const ConstraintMap swapped{{788, {-0.17832215201515145, 0.45640200524136393}},
                               {840, {-0.38592923114435934, -0.24715049924247653}},
@@ -368,6 +370,7 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   hybrid.compare_routes_above = 0;  // the pulls counted below stop at the first certified one
   Options without = hybrid;
   without.pull_groups = 1;
+  without.pull_handle_rings = 0;
   without.restart_inits = {};  // the other routes from the one P0
   std::vector<Progress> calls;
   without.progress = [&](const Progress& p) { calls.push_back(p); };
@@ -377,14 +380,28 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   // Every attempt made: the jump, then straight and turning (5 legs) for each of 3 strengths.
   require_progress_counts_attempts(calls, 1 + 2 * 3);
 
+  // Carrying each constrained vertex's 1-ring along certifies it too, where those pulls did not:
+  // at one of the three attempts that come after them (the handles, a leg with the rings, one
+  // without), and step 7 reports that one.
+  Options handles = without;
+  handles.pull_handle_rings = 1;
+  calls.clear();
+  handles.progress = without.progress;
+  const Result handled = solve(e.data.V, e.data.F, swapped, handles);
+  require_certified(e, swapped, handled);
+  REQUIRE(!calls.empty());
+  CHECK(calls.front().attempts == 1 + 3 * 3);
+  CHECK(calls.back().stage == "sd_optimizer");
+  CHECK(calls.back().attempt > 1 + 2 * 3);
+
   calls.clear();
   hybrid.progress = without.progress;
   const Result result = solve(e.data.V, e.data.F, swapped, hybrid);
   require_certified(e, swapped, result);
-  // Announced: (the jump + 3 routes × 3 strengths) from each P0 (the first and restart_inits');
+  // Announced: (the jump + 4 routes × 3 strengths) from each P0 (the first and restart_inits');
   // it stops at the first certified attempt, and step 7 reports that one.
   REQUIRE(!calls.empty());
-  CHECK(calls.front().attempts == (1 + 3 * 3) * static_cast<int>(1 + Options{}.restart_inits.size()));
+  CHECK(calls.front().attempts == (1 + 4 * 3) * static_cast<int>(1 + Options{}.restart_inits.size()));
   CHECK(calls.back().stage == "sd_optimizer");
   CHECK(calls.back().attempt < calls.front().attempts);
   CHECK(result.flips_after_move > 0);
@@ -413,7 +430,7 @@ TEST_CASE("solve: a distorted success is compared with the other routes' and nev
   };
   // The saddle's scattered constraints without the untangler: the straight Newton pull certifies.
   // With the comparison asked for at any energy, the first pull of every later route and step
-  // rule runs as well: farthest first and turning with Newton's steps, all three with Hybrid's;
+  // rule runs as well: farthest first, turning and handles with Newton's steps, all four with Hybrid's;
   // each certified layout goes through step 7, and the least distorted is the result.
   const Example e = load("saddle.obj");
   const ConstraintMap scattered = read_constraints(
@@ -429,14 +446,14 @@ TEST_CASE("solve: a distorted success is compared with the other routes' and nev
   const Result compared = solve(e.data.V, e.data.F, scattered, on);
   require_certified(e, scattered, first);
   require_certified(e, scattered, compared);
-  const long legs = 1 + Options{}.pull_path_steps + static_cast<long>(std::min<std::size_t>(scattered.size(), 3));
+  const long legs = 1 + Options{}.pull_path_steps + static_cast<long>(std::min<std::size_t>(scattered.size(), 3)) + 2;
   REQUIRE(Options{}.pull_methods.size() == 2);
   CHECK(count(first, "pull") == 1);
   CHECK(count(compared, "pull") == 2 * legs);
   std::vector<double> optimized;
   for (const StageStats& s : compared.stages)
     if (s.stage == "sd_optimizer") optimized.push_back(s.energy_after);
-  REQUIRE(optimized.size() == 6);
+  REQUIRE(optimized.size() == 8);
   CHECK(compared.energy == Approx(*std::min_element(optimized.begin(), optimized.end())).epsilon(1e-12));
   // The first certified layout's step 7 is the one a run without the comparison makes.
   REQUIRE(first.stages.back().stage == "sd_optimizer");
@@ -643,6 +660,11 @@ TEST_CASE("solve: bad input is an InputError, not an attempt", "[solve]") {
   Options huge;
   huge.pull_path_steps = 10000000;
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("pull_path_steps must be at most 1000"));
+  huge = Options{};
+  huge.pull_handle_rings = 1001;
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("pull_handle_rings must be 0 to 1000"));
+  huge.pull_handle_rings = -1;
+  REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("pull_handle_rings must be 0 to 1000"));
   huge = Options{};
   huge.scaffold.box_scale = 1e300;
   REQUIRE_THROWS_WITH(solve(e.data.V, e.data.F, one, huge), Catch::Contains("box_scale must be in [1.001, 1e6]"));

@@ -87,6 +87,9 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
                                  // none, <= 1000
   int pull_path_steps = 5;       // then along turning as-rigid-as-possible paths of this many legs
                                  // (pull_path.hpp); <= 1 = none, <= 1000
+  int pull_handle_rings = 1;     // then with each constrained vertex's rings within this many carried
+                                 // along at their offsets first (a rigid handle, not a point); 0 =
+                                 // none, <= 1000
   std::vector<SdMethod> pull_methods = {SdMethod::ProjectedNewton, SdMethod::Hybrid};  // every pull
                                  // above with each step rule in turn; empty = no pulls
   double compare_routes_above = 10;  // a success more distorted than this × the fitted P0 after step
