@@ -381,8 +381,8 @@ TEST_CASE("solve: constrained vertices trading places are pulled farthest first"
   require_progress_counts_attempts(calls, 1 + 2 * 3);
 
   // Carrying each constrained vertex's 1-ring along certifies it too, where those pulls did not:
-  // at one of the three attempts that come after them (the handles, a leg with the rings, one
-  // without), and step 7 reports that one.
+  // at one of the three attempts that come after them (the handles at each strength, a leg with
+  // the rings, then one without), and step 7 reports that one.
   Options handles = without;
   handles.pull_handle_rings = 1;
   calls.clear();
