@@ -296,7 +296,6 @@ struct Pipeline {
         }
       std::vector<int> owner(n, -1);  // the constrained vertex whose handle holds it; -2: more than one
       std::vector<int> reached_from(n, -1);
-      for (const auto& [v, target] : constraints) owner[v] = v;
       for (const auto& [v, target] : constraints) {
         std::vector<int> ring{v};
         reached_from[v] = v;
@@ -306,7 +305,7 @@ struct Pipeline {
             for (int w : neighbours[u])
               if (reached_from[w] != v) {
                 reached_from[w] = v, next.push_back(w);
-                if (owner[w] != w) owner[w] = owner[w] == -1 ? v : -2;  // a constrained vertex owns itself
+                owner[w] = owner[w] == -1 ? v : -2;
               }
           ring.swap(next);
         }
