@@ -258,13 +258,14 @@ struct Pipeline {
   }
 
   // The intermediate goals on the way from P to the targets along `route`: none for straight, and
-  // none when the options switch the route off (pull_groups or pull_path_steps <= 1).
+  // none when the route takes no pulls of its own (takes()).
   // Farthest first: each goal holds the farthest part of the constrained vertices at their
   // targets and leaves the others free, so that the mesh carries them along instead of holding
   // shut the gaps that the long-travelling vertices must pass through.
   std::vector<ConstraintMap> waypoints(const Eigen::MatrixX2d& P, Route route) const {
     std::vector<ConstraintMap> goals;
-    if (route == Route::farthest_first && options.pull_groups > 1) {
+    if (!takes(route)) return goals;
+    if (route == Route::farthest_first) {
       std::vector<std::pair<double, int>> by_distance;  // (-distance, vertex): farthest first, ties by id
       for (const auto& [v, target] : constraints) by_distance.emplace_back(-(P.row(v).transpose() - target).norm(), v);
       std::sort(by_distance.begin(), by_distance.end());
@@ -277,7 +278,7 @@ struct Pipeline {
         for (std::size_t j = 0; j < count; ++j) goal.emplace(by_distance[j].second, constraints.at(by_distance[j].second));
         previous = count;
       }
-    } else if (route == Route::handles && options.pull_handle_rings > 0) {
+    } else if (route == Route::handles) {
       // Handles: the constrained vertices at their targets, and the vertices within
       // pull_handle_rings rings of one (of one only: those between two stay free) at their
       // offsets from it in P, then the last leg pulls the constrained vertices alone.
@@ -310,7 +311,7 @@ struct Pipeline {
       for (int w = 0; w < n; ++w)
         if (owner[w] >= 0 && !constraints.count(w))
           goal.emplace(w, constraints.at(owner[w]) + (P.row(w) - P.row(owner[w])).transpose());
-    } else if (route == Route::turning && options.pull_path_steps > 1) {
+    } else if (route == Route::turning) {
       std::vector<Eigen::Vector2d> from, to;
       for (const auto& [v, target] : constraints) from.push_back(P.row(v).transpose()), to.push_back(target);
       const PullPath path(from, to);
