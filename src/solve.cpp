@@ -692,6 +692,11 @@ struct Pipeline {
     return std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 4);
   }
 
+  // What made the stages stop early (StageControl::expired()).
+  std::string why_stopped() const {
+    return control.is_stop_requested() ? "stopped on request" : "time limit reached";
+  }
+
   Result run() {
     const auto start = StageControl::Clock::now();
     const int n = static_cast<int>(V.rows());
@@ -732,15 +737,15 @@ struct Pipeline {
       return finish(layout, std::string("stopped, a stage could not go on: ") + e.what(), start);
     }
     if (flips > 0) {
-      std::string why = control.expired() ? "time limit reached" : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
+      std::string why = control.expired() ? why_stopped() : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
       return finish(UV, why, start, fewest);
     }
     // 7. (in optimize_and_compare) lowered the distortion with the constrained vertices fixed,
     // staying injective.
     control.report("sd_optimizer", 1);
     return finish(UV, !step7.stopped_by_time     ? ""
-                      : step7.iterations == 0 ? "time limit reached before distortion optimization"
-                                              : "time limit reached during distortion optimization",
+                      : step7.iterations == 0 ? why_stopped() + " before distortion optimization"
+                                              : why_stopped() + " during distortion optimization",
                   start);
   }
 };
@@ -804,6 +809,7 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
   if (options.time_limit_s > 0 && options.time_limit_s < 0.5 * seconds_left_on_clock)
     pipeline.control.deadline = now + std::chrono::duration_cast<StageControl::Clock::duration>(
                                           std::chrono::duration<double>(options.time_limit_s));
+  pipeline.control.stop_requested = options.stop_requested;
   if (options.progress)
     pipeline.control.progress = [&options, &pipeline, attempts = pipeline.most_attempts()](const std::string& stage,
                                                                                           double fraction) {

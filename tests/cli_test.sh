@@ -99,6 +99,51 @@ done
 grep -q '"stage": "pull"' "$TMP/trade1.json" && ok || ko "the trade was certified without a pull: it tests no concurrent attempts"
 cmp -s "$TMP/trade1.obj" "$TMP/trade2.obj" && cmp -s "$TMP/trade1.obj" "$TMP/trade3.obj" && ok ||
   ko "solve gives other bits with attempts on other thread counts"
+# Ctrl-C (or SIGTERM) stops a solve as the time limit does, and the files are still written: a
+# 12×12 grid whose one free vertex has its six neighbours constrained mirrored (a clockwise
+# link, so no layout exists and every attempt would be made), interrupted once the pulls run.
+python3 - "$TMP" <<'PY'
+import sys
+n = 12
+with open(sys.argv[1] + "/clockwise_link.obj", "w") as f:
+    for j in range(n):
+        for i in range(n):
+            f.write(f"v {i} {j} {0.1 * ((i * j) % 3)}\n")
+    for j in range(n - 1):
+        for i in range(n - 1):
+            a = j * n + i + 1
+            f.write(f"f {a} {a + 1} {a + n + 1}\nf {a} {a + n + 1} {a + n}\n")
+c = 5 * n + 5  # 0-based; its neighbours in this triangulation:
+link = [c - 1, c + 1, c - n, c + n, c - n - 1, c + n + 1]
+with open(sys.argv[1] + "/clockwise_link.constraints", "w") as f:
+    for v in link:
+        x, y = v % n, v // n
+        f.write(f"{v} {2 * (c % n) - x} {y}\n")
+PY
+# Job control on (set -m): a script's background job would otherwise start with SIGINT ignored,
+# which solve leaves ignored.
+set -m
+for signal in INT TERM; do
+  rm -f "$TMP/stopped.obj" "$TMP/stopped.json" "$TMP/stopped.err"
+  "$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" --report "$TMP/stopped.json" \
+    >"$TMP/stopped.out" 2>"$TMP/stopped.err" &
+  pid=$!
+  for _ in $(seq 200); do grep -q "attempt [2-9]" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+  kill -$signal $pid
+  for _ in $(seq 100); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
+  if kill -0 $pid 2>/dev/null; then
+    kill -KILL $pid
+    ko "SIG$signal did not stop the solve within 10 s"
+  fi
+  wait $pid
+  rc=$?
+  [ "$rc" -eq 2 ] && ok || ko "SIG$signal: exit $rc, expected 2 (stopped, not certified)"
+  grep -q "stopping with the best layout so far" "$TMP/stopped.err" && ok || ko "SIG$signal: no notice on stderr"
+  grep -q "^FAILED: stopped on request: " "$TMP/stopped.out" && ok || ko "SIG$signal: the summary does not say stopped on request"
+  grep -q '"message": "stopped on request' "$TMP/stopped.json" && ok || ko "SIG$signal: the report does not say stopped on request"
+  expect 2 "^NOT injective" -- "$CLI" check "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" "$TMP/stopped.obj"
+done
+set +m
 expect 1 "^error: .*--threads must be 0 \(one per core\) to 256" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads -1
 expect 1 "^error: .*--threads expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads 2.5
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"

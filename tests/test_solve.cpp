@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -763,5 +764,91 @@ TEST_CASE("solve: time limit and progress", "[solve]") {
   for (const double bad : {-1.0, std::numeric_limits<double>::quiet_NaN()}) {
     options.time_limit_s = bad;
     CHECK_THROWS_WITH(solve(e.data.V, e.data.F, constraints, options), Catch::Contains("time_limit_s"));
+  }
+}
+
+TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[solve]") {
+  // The saddle's centre inside a mirrored (clockwise) link: no layout exists, so every attempt is
+  // made unless something stops the solve.
+  const Example e = load("saddle.obj");
+  const int centre = nearest(e.tutte, 0, 0);
+  ConstraintMap mirrored;
+  for (Eigen::Index f = 0; f < e.data.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (e.data.F(f, c) == centre)
+        for (int k = 1; k < 3; ++k) {
+          const int w = e.data.F(f, (c + k) % 3);
+          mirrored[w] = Eigen::Vector2d(2 * e.tutte(centre, 0) - e.tutte(w, 0), e.tutte(w, 1));
+        }
+  using Clock = std::chrono::steady_clock;
+
+  SECTION("requested midway, from the progress callback, on any of solve()'s threads") {
+    std::atomic<bool> stop{false};
+    Clock::time_point requested{};
+    int last_attempt = 0, most_attempts = 0;
+    Options options;
+    options.stop_requested = &stop;
+    options.progress = [&](const Progress& p) {
+      last_attempt = p.attempt, most_attempts = p.attempts;
+      if (p.attempt >= 3 && p.stage == "pull" && !stop) requested = Clock::now(), stop = true;
+    };
+    const Result result = solve(e.data.V, e.data.F, mirrored, options);
+    const double after = std::chrono::duration<double>(Clock::now() - requested).count();
+    REQUIRE(stop);
+    CHECK(after < 1.0);
+    CHECK(last_attempt < most_attempts);  // it did not go on to the last attempt
+    CHECK(!result.success);
+    CHECK_THAT(result.message, Catch::StartsWith("stopped on request: "));
+    CHECK_THAT(result.message, Catch::Contains("flipped or degenerate"));
+    REQUIRE(result.uv.rows() == e.data.V.rows());
+    CHECK(result.uv.allFinite());
+    const Certificate c = verify(e.data.V, e.data.F, result.uv, mirrored);
+    CHECK(!c.success());
+    CHECK(result.certificate.flipped == c.flipped);
+  }
+
+  SECTION("requested before the call: the initial layout, and no attempt") {
+    const std::atomic<bool> stop{true};
+    Options options;
+    options.stop_requested = &stop;
+    const Result result = solve(e.data.V, e.data.F, mirrored, options);
+    CHECK(!result.success);
+    CHECK_THAT(result.message, Catch::StartsWith("stopped on request"));
+    REQUIRE(!result.stages.empty());
+    CHECK(result.stages.front().stage == "init");
+    CHECK(std::none_of(result.stages.begin(), result.stages.end(),
+                       [](const StageStats& s) { return s.stage == "pull"; }));
+    REQUIRE(result.uv.rows() == e.data.V.rows());
+    CHECK(result.uv.allFinite());
+  }
+
+  SECTION("never requested: the same bits as without it") {
+    const Example b = load("bumpy_square.obj");
+    const int u = nearest(b.tutte, -0.6, 0), w = nearest(b.tutte, 0.6, 0);
+    const ConstraintMap swapped{{u, at(b.tutte, w)}, {w, at(b.tutte, u)}};
+    const std::atomic<bool> stop{false};
+    Options options;
+    const Result plain = solve(b.data.V, b.data.F, swapped, options);
+    options.stop_requested = &stop;
+    const Result watched = solve(b.data.V, b.data.F, swapped, options);
+    require_certified(b, swapped, watched);
+    CHECK(watched.uv == plain.uv);
+    CHECK(watched.message == plain.message);
+  }
+
+  SECTION("requested during step 7: the certified layout, with the stop named") {
+    const Example b = load("bumpy_square.obj");
+    const int u = nearest(b.tutte, -0.6, 0), w = nearest(b.tutte, 0.6, 0);
+    const ConstraintMap swapped{{u, at(b.tutte, w)}, {w, at(b.tutte, u)}};
+    std::atomic<bool> stop{false};
+    Options options;
+    options.stop_requested = &stop;
+    options.progress = [&](const Progress& p) {
+      if (p.stage == "sd_optimizer") stop = true;
+    };
+    const Result result = solve(b.data.V, b.data.F, swapped, options);
+    require_certified(b, swapped, result);
+    CHECK_THAT(result.message, Catch::StartsWith("stopped on request before distortion optimization; certified") ||
+                                   Catch::StartsWith("stopped on request during distortion optimization; certified"));
   }
 }

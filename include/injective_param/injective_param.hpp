@@ -47,6 +47,7 @@
 #include <injective_param/stage.hpp>
 #include <injective_param/verify.hpp>
 
+#include <atomic>
 #include <functional>
 #include <string>
 #include <vector>
@@ -111,7 +112,11 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
                     // cannot share
   std::function<void(const Progress&)> progress;  // called one call at a time, possibly from one of
                     // solve()'s threads; an exception it throws stops the solve and propagates (a
-                    // way to cancel)
+                    // way to cancel, with no result)
+  const std::atomic<bool>* stop_requested = nullptr;  // optional: once it reads true (set from any
+                    // thread or a signal handler), the solve stops as at time_limit_s (once the
+                    // step under way ends) and returns the best layout so far, certified or not,
+                    // its message saying "stopped on request"; it must outlive the call
 };
 
 struct Result {

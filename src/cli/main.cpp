@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cctype>
 #include <cerrno>
@@ -84,7 +85,11 @@ const char* kSolveHelp =
     "  --sd-iterations N      at most N iterations of that descent (default 1000; 0 = none)\n"
     "  --threads N            attempts at the targets run N at a time (default 0: one per\n"
     "                         core, at most 4); the layout is the same for every N\n"
-    "  -q, --quiet            no progress and no summary\n";
+    "  -q, --quiet            no progress and no summary\n"
+    "\n"
+    "Ctrl-C (SIGINT) or SIGTERM during the solve stops it as the time limit does: the files are\n"
+    "written with the best layout so far, and the exit code says whether it is certified. A\n"
+    "second one ends the program at once, writing nothing more.\n";
 
 const char* kInfoHelp =
     "usage: injective-param info MESH\n"
@@ -302,6 +307,38 @@ void check_output_paths(const std::vector<std::string>& outputs, const std::vect
   }
 }
 
+// Ctrl-C or SIGTERM: the solve stops with its best layout (Options::stop_requested) and the files
+// are still written, which a job killed at its wall-time limit, or a user who has waited long
+// enough, wants more than nothing. SA_RESETHAND puts the default action back, so a second signal
+// ends the program; SA_RESTART keeps a write under way from failing with EINTR.
+std::atomic<bool> stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "a signal handler may only touch a lock-free atomic");
+bool announce_stop = true;  // set before the handler is installed, read-only after
+
+extern "C" void request_stop(int) {
+  stop_requested.store(true);
+  if (announce_stop) {
+    static const char message[] =
+        "\ninjective-param: stopping with the best layout so far (again to quit at once)\n";
+    [[maybe_unused]] const ssize_t written = write(STDERR_FILENO, message, sizeof message - 1);  // async-signal-safe
+  }
+}
+
+void stop_on_interrupt(bool announce) {
+  announce_stop = announce;
+  struct sigaction action {};
+  action.sa_handler = request_stop;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND | SA_RESTART;
+  // A signal the program was started ignoring (a script's background job ignores SIGINT) stays
+  // ignored, as the shell that set it up expects.
+  for (const int signal : {SIGINT, SIGTERM}) {
+    struct sigaction inherited {};
+    if (sigaction(signal, nullptr, &inherited) == 0 && inherited.sa_handler != SIG_IGN)
+      sigaction(signal, &action, nullptr);
+  }
+}
+
 int parse_int(const std::string& option, const std::string& text) {
   const double x = parse_number(option, text);
   if (x != std::floor(x) || std::abs(x) > 1e9) throw UsageError("option " + option + " expects an integer, got '" + text + "'");
@@ -371,6 +408,9 @@ int cmd_solve(int argc, char** argv) {
       std::fputc('\n', stderr);
     };
 
+  // Only now: an interrupt while the input is read has nothing to save.
+  options.stop_requested = &stop_requested;
+  stop_on_interrupt(!args.has("--quiet"));
   const ip::Result result = ip::solve(mesh.V, mesh.F, constraints, options);
   ip::write_obj(output, mesh.V, mesh.F, result.uv);
   if (!report.empty()) {
