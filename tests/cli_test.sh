@@ -143,6 +143,15 @@ for signal in INT TERM; do
   grep -q '"message": "stopped on request' "$TMP/stopped.json" && ok || ko "SIG$signal: the report does not say stopped on request"
   expect 2 "^NOT injective" -- "$CLI" check "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" "$TMP/stopped.obj"
 done
+# A second signal, of either kind, ends the program at once (SIGTERM's default action: 128 + 15).
+"$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" --quiet &
+pid=$!
+sleep 1
+kill -INT $pid
+kill -TERM $pid
+wait $pid
+rc=$?
+[ "$rc" -eq 143 ] && ok || ko "SIGINT then SIGTERM: exit $rc, expected 143 (ended by the second signal)"
 set +m
 expect 1 "^error: .*--threads must be 0 \(one per core\) to 256" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads -1
 expect 1 "^error: .*--threads expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads 2.5

@@ -309,19 +309,29 @@ void check_output_paths(const std::vector<std::string>& outputs, const std::vect
 
 // Ctrl-C or SIGTERM: the solve stops with its best layout (Options::stop_requested) and the files
 // are still written, which a job killed at its wall-time limit, or a user who has waited long
-// enough, wants more than nothing. SA_RESETHAND puts the default action back, so a second signal
-// ends the program; SA_RESTART keeps a write under way from failing with EINTR.
+// enough, wants more than nothing. The first signal puts the default action back for both, so a
+// second one of either kind ends the program; SA_RESTART keeps a write under way from failing
+// with EINTR, and the handler keeps errno, which the writers read after a failure.
 std::atomic<bool> stop_requested{false};
 static_assert(std::atomic<bool>::is_always_lock_free, "a signal handler may only touch a lock-free atomic");
-bool announce_stop = true;  // set before the handler is installed, read-only after
+constexpr std::array<int, 2> kStopSignals = {SIGINT, SIGTERM};
+std::array<bool, 2> stop_signal_handled = {false, false};  // written before the handler is
+bool announce_stop = true;                                  // installed, read-only after
 
 extern "C" void request_stop(int) {
+  const int saved_errno = errno;
   stop_requested.store(true);
+  struct sigaction default_action {};
+  default_action.sa_handler = SIG_DFL;
+  sigemptyset(&default_action.sa_mask);
+  for (std::size_t i = 0; i < kStopSignals.size(); ++i)
+    if (stop_signal_handled[i]) sigaction(kStopSignals[i], &default_action, nullptr);
   if (announce_stop) {
     static const char message[] =
         "\ninjective-param: stopping with the best layout so far (again to quit at once)\n";
     [[maybe_unused]] const ssize_t written = write(STDERR_FILENO, message, sizeof message - 1);  // async-signal-safe
   }
+  errno = saved_errno;
 }
 
 void stop_on_interrupt(bool announce) {
@@ -329,13 +339,15 @@ void stop_on_interrupt(bool announce) {
   struct sigaction action {};
   action.sa_handler = request_stop;
   sigemptyset(&action.sa_mask);
-  action.sa_flags = SA_RESETHAND | SA_RESTART;
+  for (const int signal : kStopSignals) sigaddset(&action.sa_mask, signal);  // one handler at a time
+  action.sa_flags = SA_RESTART;
   // A signal the program was started ignoring (a script's background job ignores SIGINT) stays
   // ignored, as the shell that set it up expects.
-  for (const int signal : {SIGINT, SIGTERM}) {
+  for (std::size_t i = 0; i < kStopSignals.size(); ++i) {
     struct sigaction inherited {};
-    if (sigaction(signal, nullptr, &inherited) == 0 && inherited.sa_handler != SIG_IGN)
-      sigaction(signal, &action, nullptr);
+    if (sigaction(kStopSignals[i], nullptr, &inherited) != 0 || inherited.sa_handler == SIG_IGN) continue;
+    stop_signal_handled[i] = true;
+    sigaction(kStopSignals[i], &action, nullptr);
   }
 }
 
