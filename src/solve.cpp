@@ -96,6 +96,8 @@ struct Pipeline {
   std::vector<int> boundary_loop;  // P's boundary, counter-clockwise
   int attempt = 1;                 // Progress::attempt
   StageStats step7;                // step 7 of the layout constrain() returned certified
+  bool comparison_cut_short = false;  // the deadline or a stop request ended optimize_and_compare's
+                                      // comparison before its last attempt was taken, or in one
   bool progress_threw = false;     // Options::progress threw: its exception is the caller's
 
   void record(StageStats stats) {
@@ -544,7 +546,7 @@ struct Pipeline {
     }
     if (others.empty()) return;
     const int numbered = ++attempt;  // Progress numbers them on, whatever their place in `attempts`
-    int taken = 0;
+    int taken = 0, outcomes = 0;
     double step_seconds = control.step_seconds;
     run_in_order(
         static_cast<int>(others.size()),
@@ -559,10 +561,14 @@ struct Pipeline {
         [&](int k, Outcome& out) {
           if (out.flips == 0 && out.stages.back().energy_after < step7.energy_after)
             step7 = out.stages.back(), best = std::move(out.P);
+          comparison_cut_short = comparison_cut_short ||
+                                 std::any_of(out.stages.begin(), out.stages.end(),
+                                             [](const StageStats& stage) { return stage.stopped_by_time; });
           step_seconds = absorb(out);
-          taken = k;
+          taken = k, ++outcomes;
           return true;
         });
+    comparison_cut_short = comparison_cut_short || outcomes < static_cast<int>(others.size());
     attempt = numbered + taken;  // the last one made (one the deadline kept from starting is not)
     control.step_seconds = step_seconds;
   }
@@ -743,10 +749,12 @@ struct Pipeline {
     // 7. (in optimize_and_compare) lowered the distortion with the constrained vertices fixed,
     // staying injective.
     control.report("sd_optimizer", 1);
-    return finish(UV, !step7.stopped_by_time     ? ""
-                      : step7.iterations == 0 ? why_stopped() + " before distortion optimization"
-                                              : why_stopped() + " during distortion optimization",
-                  start);
+    std::string cut_short;
+    if (step7.stopped_by_time)
+      cut_short = why_stopped() + (step7.iterations == 0 ? " before" : " during") + " distortion optimization";
+    else if (comparison_cut_short)
+      cut_short = why_stopped() + " while comparing other routes' layouts";
+    return finish(UV, cut_short, start);
   }
 };
 

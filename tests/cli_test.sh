@@ -128,7 +128,7 @@ for signal in INT TERM; do
   "$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" --report "$TMP/stopped.json" \
     >"$TMP/stopped.out" 2>"$TMP/stopped.err" &
   pid=$!
-  for _ in $(seq 200); do grep -q "attempt [2-9]" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+  for _ in $(seq 200); do grep -q "attempt [0-9]* of" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
   kill -$signal $pid
   for _ in $(seq 100); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
   if kill -0 $pid 2>/dev/null; then
@@ -143,16 +143,33 @@ for signal in INT TERM; do
   grep -q '"message": "stopped on request' "$TMP/stopped.json" && ok || ko "SIG$signal: the report does not say stopped on request"
   expect 2 "^NOT injective" -- "$CLI" check "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" "$TMP/stopped.obj"
 done
-# A second signal, of either kind, ends the program at once (SIGTERM's default action: 128 + 15).
-"$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" --quiet &
+# A second signal, of either kind, ends the program at once, whichever of solve()'s threads each
+# lands on: both are sent while the process is stopped, so that the stop cannot finish between
+# them (the default action ends it: 128 + 2 or 128 + 15, whichever was taken second).
+"$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" >/dev/null 2>"$TMP/stopped.err" &
 pid=$!
-sleep 1
+for _ in $(seq 200); do grep -q "attempt [0-9]* of" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+kill -STOP $pid
 kill -INT $pid
+kill -TERM $pid
+kill -CONT $pid
+wait $pid
+rc=$?
+[ "$rc" -eq 130 ] || [ "$rc" -eq 143 ] && ok || ko "SIGINT then SIGTERM: exit $rc, expected 130 or 143 (ended by the second signal)"
+set +m
+# Started with SIGINT ignored (a script's background job, job control off), solve leaves it
+# ignored; SIGTERM still stops it with the files written.
+"$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" >"$TMP/stopped.out" 2>"$TMP/stopped.err" &
+pid=$!
+for _ in $(seq 200); do grep -q "attempt [0-9]* of" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+kill -INT $pid
+sleep 1
+kill -0 $pid 2>/dev/null && ok || ko "an ignored SIGINT ended the solve"
 kill -TERM $pid
 wait $pid
 rc=$?
-[ "$rc" -eq 143 ] && ok || ko "SIGINT then SIGTERM: exit $rc, expected 143 (ended by the second signal)"
-set +m
+[ "$rc" -eq 2 ] && grep -q "^FAILED: stopped on request: " "$TMP/stopped.out" && ok ||
+  ko "SIGTERM after an ignored SIGINT: exit $rc, expected 2 and the summary"
 expect 1 "^error: .*--threads must be 0 \(one per core\) to 256" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads -1
 expect 1 "^error: .*--threads expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads 2.5
 expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"

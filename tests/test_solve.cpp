@@ -836,6 +836,25 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
     CHECK(watched.message == plain.message);
   }
 
+  SECTION("requested while a success is compared with other routes': certified, the stop named") {
+    const Example b = load("saddle.obj");
+    const ConstraintMap scattered = read_constraints(std::string(INJECTIVE_PARAM_DATA_DIR) +
+                                                     "/saddle_scattered.constraints", static_cast<int>(b.data.V.rows()));
+    std::atomic<bool> stop{false};
+    bool optimized = false, compared = false;
+    Options options;
+    options.compare_routes_above = 1e-9;  // every success is compared
+    options.stop_requested = &stop;
+    options.progress = [&](const Progress& p) {
+      if (p.stage == "sd_optimizer") optimized = true;
+      else if (optimized && p.stage == "pull") compared = true, stop = true;
+    };
+    const Result result = solve(b.data.V, b.data.F, scattered, options);
+    REQUIRE(compared);
+    require_certified(b, scattered, result);
+    CHECK_THAT(result.message, Catch::StartsWith("stopped on request while comparing other routes' layouts; certified"));
+  }
+
   SECTION("requested during step 7: the certified layout, with the stop named") {
     const Example b = load("bumpy_square.obj");
     const int u = nearest(b.tutte, -0.6, 0), w = nearest(b.tutte, 0.6, 0);

@@ -106,10 +106,10 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
                                  // (288k vertices: 7 s)
   int threads = 0;  // the jump and the pulls from one P0 run this many at a time, in their order,
                     // each on its own thread with its own copy of the problem (memory grows with
-                    // it); the outcome is that of running them one by one (only a time limit can
-                    // tell the difference); 0 = one per core, at most 4; 1 = the calling thread
-                    // alone; up to 256; always 1 with OpenBLAS's serial build, which two threads
-                    // cannot share
+                    // it); the outcome is that of running them one by one (only a time limit or
+                    // a stop request can tell the difference); 0 = one per core, at most 4; 1 =
+                    // the calling thread alone; up to 256; always 1 with OpenBLAS's serial build,
+                    // which two threads cannot share
   std::function<void(const Progress&)> progress;  // called one call at a time, possibly from one of
                     // solve()'s threads; an exception it throws stops the solve and propagates (a
                     // way to cancel, with no result)

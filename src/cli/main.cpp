@@ -23,6 +23,7 @@
 #include <vector>
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -309,21 +310,28 @@ void check_output_paths(const std::vector<std::string>& outputs, const std::vect
 
 // Ctrl-C or SIGTERM: the solve stops with its best layout (Options::stop_requested) and the files
 // are still written, which a job killed at its wall-time limit, or a user who has waited long
-// enough, wants more than nothing. The first signal puts the default action back for both, so a
-// second one of either kind ends the program; SA_RESTART keeps a write under way from failing
-// with EINTR, and the handler keeps errno, which the writers read after a failure.
+// enough, wants more than nothing. A second signal of either kind ends the program: the flag
+// tells it from the first whichever thread each lands on (sa_mask holds the other signal back on
+// the running handler's thread only), and the first puts the default actions back. SA_RESTART
+// keeps a write under way from failing with EINTR, and the handler keeps errno, which the writers
+// read after a failure.
 std::atomic<bool> stop_requested{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "a signal handler may only touch a lock-free atomic");
 constexpr std::array<int, 2> kStopSignals = {SIGINT, SIGTERM};
-std::array<bool, 2> stop_signal_handled = {false, false};  // written before the handler is
-bool announce_stop = true;                                  // installed, read-only after
+std::array<std::atomic<bool>, 2> stop_signal_handled{};  // set while both signals are blocked
+std::atomic<bool> announce_stop{true};
+static_assert(std::atomic<bool>::is_always_lock_free, "a signal handler may only touch lock-free atomics");
 
-extern "C" void request_stop(int) {
+extern "C" void request_stop(int signal) {
   const int saved_errno = errno;
-  stop_requested.store(true);
   struct sigaction default_action {};
   default_action.sa_handler = SIG_DFL;
   sigemptyset(&default_action.sa_mask);
+  if (stop_requested.exchange(true)) {  // the second: its default action, once this handler returns
+    sigaction(signal, &default_action, nullptr);
+    raise(signal);
+    errno = saved_errno;
+    return;
+  }
   for (std::size_t i = 0; i < kStopSignals.size(); ++i)
     if (stop_signal_handled[i]) sigaction(kStopSignals[i], &default_action, nullptr);
   if (announce_stop) {
@@ -336,10 +344,14 @@ extern "C" void request_stop(int) {
 
 void stop_on_interrupt(bool announce) {
   announce_stop = announce;
+  sigset_t both, before;
+  sigemptyset(&both);
+  for (const int signal : kStopSignals) sigaddset(&both, signal);
+  // Neither handler runs before both are installed and recorded.
+  pthread_sigmask(SIG_BLOCK, &both, &before);
   struct sigaction action {};
   action.sa_handler = request_stop;
-  sigemptyset(&action.sa_mask);
-  for (const int signal : kStopSignals) sigaddset(&action.sa_mask, signal);  // one handler at a time
+  action.sa_mask = both;
   action.sa_flags = SA_RESTART;
   // A signal the program was started ignoring (a script's background job ignores SIGINT) stays
   // ignored, as the shell that set it up expects.
@@ -349,6 +361,7 @@ void stop_on_interrupt(bool announce) {
     stop_signal_handled[i] = true;
     sigaction(kStopSignals[i], &action, nullptr);
   }
+  pthread_sigmask(SIG_SETMASK, &before, nullptr);
 }
 
 int parse_int(const std::string& option, const std::string& text) {
