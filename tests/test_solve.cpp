@@ -56,6 +56,22 @@ void require_certified(const Example& e, const ConstraintMap& constraints, const
   CHECK(result.folded_constraints.empty());
 }
 
+// The saddle's centre vertex stays free while its neighbours are constrained to their Tutte
+// positions mirrored: a clockwise link, inside which no point makes the fan counter-clockwise, so
+// no layout exists.
+ConstraintMap mirrored_link(const Example& e) {
+  const int centre = nearest(e.tutte, 0, 0);
+  ConstraintMap mirrored;
+  for (Eigen::Index f = 0; f < e.data.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (e.data.F(f, c) == centre)
+        for (int k = 1; k < 3; ++k) {
+          const int w = e.data.F(f, (c + k) % 3);
+          mirrored[w] = Eigen::Vector2d(2 * e.tutte(centre, 0) - e.tutte(w, 0), e.tutte(w, 1));
+        }
+  return mirrored;
+}
+
 const char* kExamples[] = {"saddle.obj", "sphere_cap.off", "wavy_disk.ply", "cylinder_270.obj", "bumpy_square.obj"};
 
 }  // namespace
@@ -175,18 +191,8 @@ TEST_CASE("solve: constrained vertices dragged many rings away take the pull fal
 }
 
 TEST_CASE("solve: an impossible link is tried with every pull strength and step rule, and the best attempt returned", "[solve]") {
-  // The saddle's centre vertex stays free while its neighbours are constrained to their Tutte
-  // positions mirrored: a clockwise link, inside which no point makes the fan counter-clockwise.
   const Example e = load("saddle.obj");
-  const int centre = nearest(e.tutte, 0, 0);
-  ConstraintMap mirrored;
-  for (Eigen::Index f = 0; f < e.data.F.rows(); ++f)
-    for (int c = 0; c < 3; ++c)
-      if (e.data.F(f, c) == centre)
-        for (int k = 1; k < 3; ++k) {
-          const int w = e.data.F(f, (c + k) % 3);
-          mirrored[w] = Eigen::Vector2d(2 * e.tutte(centre, 0) - e.tutte(w, 0), e.tutte(w, 1));
-        }
+  const ConstraintMap mirrored = mirrored_link(e);
   Options options;
   options.pull_strengths = {1, 4};
   // One "pull" stage per attempt: no farthest-first groups, no turning legs, no handles; one P0.
@@ -768,18 +774,9 @@ TEST_CASE("solve: time limit and progress", "[solve]") {
 }
 
 TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[solve]") {
-  // The saddle's centre inside a mirrored (clockwise) link: no layout exists, so every attempt is
-  // made unless something stops the solve.
+  // No layout exists, so every attempt is made unless something stops the solve.
   const Example e = load("saddle.obj");
-  const int centre = nearest(e.tutte, 0, 0);
-  ConstraintMap mirrored;
-  for (Eigen::Index f = 0; f < e.data.F.rows(); ++f)
-    for (int c = 0; c < 3; ++c)
-      if (e.data.F(f, c) == centre)
-        for (int k = 1; k < 3; ++k) {
-          const int w = e.data.F(f, (c + k) % 3);
-          mirrored[w] = Eigen::Vector2d(2 * e.tutte(centre, 0) - e.tutte(w, 0), e.tutte(w, 1));
-        }
+  const ConstraintMap mirrored = mirrored_link(e);
   using Clock = std::chrono::steady_clock;
 
   SECTION("requested midway, from the progress callback, on any of solve()'s threads") {
