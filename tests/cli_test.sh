@@ -120,6 +120,10 @@ with open(sys.argv[1] + "/clockwise_link.constraints", "w") as f:
         x, y = v % n, v // n
         f.write(f"{v} {2 * (c % n) - x} {y}\n")
 PY
+# Until the progress on stderr names an attempt: the pulls are running, the handlers installed.
+wait_for_pulls() {
+  for _ in $(seq 200); do grep -q "attempt [0-9]* of" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+}
 # Job control on (set -m): a script's background job would otherwise start with SIGINT ignored,
 # which solve leaves ignored.
 set -m
@@ -128,7 +132,7 @@ for signal in INT TERM; do
   "$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" --report "$TMP/stopped.json" \
     >"$TMP/stopped.out" 2>"$TMP/stopped.err" &
   pid=$!
-  for _ in $(seq 200); do grep -q "attempt [0-9]* of" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+  wait_for_pulls
   kill -$signal $pid
   for _ in $(seq 100); do kill -0 $pid 2>/dev/null || break; sleep 0.1; done
   if kill -0 $pid 2>/dev/null; then
@@ -148,7 +152,7 @@ done
 # them (the default action ends it: 128 + 2 or 128 + 15, whichever was taken second).
 "$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" >/dev/null 2>"$TMP/stopped.err" &
 pid=$!
-for _ in $(seq 200); do grep -q "attempt [0-9]* of" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+wait_for_pulls
 kill -STOP $pid
 kill -INT $pid
 kill -TERM $pid
@@ -161,7 +165,7 @@ set +m
 # ignored; SIGTERM still stops it with the files written.
 "$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" >"$TMP/stopped.out" 2>"$TMP/stopped.err" &
 pid=$!
-for _ in $(seq 200); do grep -q "attempt [0-9]* of" "$TMP/stopped.err" 2>/dev/null && break; sleep 0.1; done
+wait_for_pulls
 kill -INT $pid
 sleep 1
 kill -0 $pid 2>/dev/null && ok || ko "an ignored SIGINT ended the solve"

@@ -72,6 +72,19 @@ ConstraintMap mirrored_link(const Example& e) {
   return mirrored;
 }
 
+// The bumpy square's vertices nearest (-0.6, 0) and (0.6, 0) trade places: the jump leaves them
+// folded, a pull certifies (a case that reaches every stage quickly).
+ConstraintMap swapped_pair(const Example& e) {
+  const int a = nearest(e.tutte, -0.6, 0), b = nearest(e.tutte, 0.6, 0);
+  return {{a, at(e.tutte, b)}, {b, at(e.tutte, a)}};
+}
+
+// The saddle's bundled example constraints (examples/data/saddle_scattered.constraints).
+ConstraintMap saddle_scattered(const Example& e) {
+  return read_constraints(std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle_scattered.constraints",
+                          static_cast<int>(e.data.V.rows()));
+}
+
 const char* kExamples[] = {"saddle.obj", "sphere_cap.off", "wavy_disk.ply", "cylinder_270.obj", "bumpy_square.obj"};
 
 }  // namespace
@@ -168,8 +181,7 @@ static void require_progress_counts_attempts(const std::vector<Progress>& calls,
 
 TEST_CASE("solve: constrained vertices dragged many rings away take the pull fallback", "[solve]") {
   const Example e = load("saddle.obj");
-  const ConstraintMap constraints = read_constraints(std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle_scattered.constraints",
-                                                     static_cast<int>(e.data.V.rows()));
+  const ConstraintMap constraints = saddle_scattered(e);
   // The jump leaves folds that projection cannot undo. The Winslow untangler now can (the second
   // half of this test): without it, only the pull through injective layouts works.
   Options options;
@@ -440,8 +452,7 @@ TEST_CASE("solve: a distorted success is compared with the other routes' and nev
   // rule runs as well: farthest first, turning and handles with Newton's steps, all four with Hybrid's;
   // each certified layout goes through step 7, and the least distorted is the result.
   const Example e = load("saddle.obj");
-  const ConstraintMap scattered = read_constraints(
-      std::string(INJECTIVE_PARAM_DATA_DIR) + "/saddle_scattered.constraints", static_cast<int>(e.data.V.rows()));
+  const ConstraintMap scattered = saddle_scattered(e);
   Options off;
   off.flips.winslow_rounds = 0;
   off.compare_routes_above = 0;
@@ -733,8 +744,7 @@ TEST_CASE("solve: a boundary constrained to a pentagram fails, and the message s
 
 TEST_CASE("solve: time limit and progress", "[solve]") {
   const Example e = load("bumpy_square.obj");
-  const int a = nearest(e.tutte, -0.6, 0), b = nearest(e.tutte, 0.6, 0);
-  const ConstraintMap constraints{{a, at(e.tutte, b)}, {b, at(e.tutte, a)}};
+  const ConstraintMap constraints = swapped_pair(e);
 
   Options options;
   std::vector<Progress> calls;
@@ -821,8 +831,7 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
 
   SECTION("never requested: the same bits as without it") {
     const Example b = load("bumpy_square.obj");
-    const int u = nearest(b.tutte, -0.6, 0), w = nearest(b.tutte, 0.6, 0);
-    const ConstraintMap swapped{{u, at(b.tutte, w)}, {w, at(b.tutte, u)}};
+    const ConstraintMap swapped = swapped_pair(b);
     const std::atomic<bool> stop{false};
     Options options;
     const Result plain = solve(b.data.V, b.data.F, swapped, options);
@@ -834,9 +843,7 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
   }
 
   SECTION("requested while a success is compared with other routes': certified, the stop named") {
-    const Example b = load("saddle.obj");
-    const ConstraintMap scattered = read_constraints(std::string(INJECTIVE_PARAM_DATA_DIR) +
-                                                     "/saddle_scattered.constraints", static_cast<int>(b.data.V.rows()));
+    const ConstraintMap scattered = saddle_scattered(e);
     std::atomic<bool> stop{false};
     bool optimized = false, compared = false;
     Options options;
@@ -846,16 +853,15 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
       if (p.stage == "sd_optimizer") optimized = true;
       else if (optimized && p.stage == "pull") compared = true, stop = true;
     };
-    const Result result = solve(b.data.V, b.data.F, scattered, options);
+    const Result result = solve(e.data.V, e.data.F, scattered, options);
     REQUIRE(compared);
-    require_certified(b, scattered, result);
+    require_certified(e, scattered, result);
     CHECK_THAT(result.message, Catch::StartsWith("stopped on request while comparing other routes' layouts; certified"));
   }
 
   SECTION("requested during step 7: the certified layout, with the stop named") {
     const Example b = load("bumpy_square.obj");
-    const int u = nearest(b.tutte, -0.6, 0), w = nearest(b.tutte, 0.6, 0);
-    const ConstraintMap swapped{{u, at(b.tutte, w)}, {w, at(b.tutte, u)}};
+    const ConstraintMap swapped = swapped_pair(b);
     std::atomic<bool> stop{false};
     Options options;
     options.stop_requested = &stop;
