@@ -540,6 +540,8 @@ def sha256(path):
 
 # Upper ends of the summary's classes of hardest-pair stretch (hardest_pair); the last is open.
 STRETCH_CLASSES = (2, 4, 8, 16, 32)
+# ... and of path crossings (path_crossings), for the corpus outside the similarity regime.
+CROSSING_CLASSES = (1, 8, 16, 32)
 
 
 def read_obj_uv(path):
@@ -602,10 +604,32 @@ def hardest_pair(reference, targets):
     return best if math.isfinite(best[2]) else None
 
 
-def pair_stretches(corpus, corpus_dir):
-    """{case_id: (hardest pair in words or None, stretch)} for every corpus case whose reference
-    layout and constraints can be read and measured (no pair and stretch 0 with one constraint);
-    one read of each disk's reference layout."""
+def path_crossings(reference, targets):
+    """How many pairs of constrained vertices the targets ask to pass each other: pairs whose
+    straight paths from the reference layout to their targets cross at one point inside both
+    (paths that touch, run along each other or share an end do not count). In the reference's
+    frame, not a similarity's: a turned copy of the reference (the similarity regime) crosses
+    paths by the dozen without asking any vertex to pass another, while the fitted frame of a
+    reflected or permuted arrangement (fold) crosses the paths of targets that ask for no
+    passing at all; the summary counts it outside the similarity regime only. None for what it
+    cannot measure (a non-finite point)."""
+    paths = [(reference[v], targets[v]) for v in sorted(targets)]
+    if not all(math.isfinite(x) for path in paths for point in path for x in point):
+        return None
+
+    def orient(a, b, c):   # the sign of the turn a -> b -> c; 0 when c is a or b, exactly
+        d = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+        return (d > 0) - (d < 0)
+    return sum(1 for j in range(len(paths)) for i in range(j)
+               if orient(*paths[i], paths[j][0]) * orient(*paths[i], paths[j][1]) < 0
+               and orient(*paths[j], paths[i][0]) * orient(*paths[j], paths[i][1]) < 0)
+
+
+def target_measures(corpus, corpus_dir):
+    """{case_id: {"pair": hardest pair in words or None, "stretch": its stretch, "crossings":
+    path_crossings}} for every corpus case whose reference layout and constraints can be read
+    (no pair and stretch 0 with one constraint; a measure it cannot take is None); one read of
+    each disk's reference layout."""
     layouts, out = {}, {}
     for r in corpus:
         if not r.get("disk_file") or not r.get("constraints_file"):
@@ -618,13 +642,16 @@ def pair_stretches(corpus, corpus_dir):
             if any(v < 0 or v >= len(layouts[reference]) for v in targets):
                 continue
             pair = hardest_pair(layouts[reference], targets)
+            crossings = path_crossings(layouts[reference], targets)
         except (OSError, ValueError, IndexError, ArithmeticError):
             continue
+        measured = {"pair": None, "stretch": None, "crossings": crossings}
         if pair is None and len(targets) < 2:
-            out[r["case_id"]] = (None, 0.0)
+            measured["stretch"] = 0.0
         elif pair is not None:
             a, b, stretch = pair
-            out[r["case_id"]] = (f"{a} and {b}: {stretch:.1f}× their distance", stretch)
+            measured.update(pair=f"{a} and {b}: {stretch:.1f}× their distance", stretch=stretch)
+        out[r["case_id"]] = measured
     return out
 
 
@@ -741,24 +768,30 @@ def summarize(rows, info, previous=None):
                                                f"around {TARGET_LARGE_VERTICES} vertices",
                                      "met": None if large is None else large[0] < TARGET_LARGE_S}}
     corpus_dir = Path(info.get("corpus_dir", "."))
-    stretches = pair_stretches(corpus, corpus_dir)
+    measures = target_measures(corpus, corpus_dir)
 
     def hardest(case_id):
-        words, stretch = stretches.get(case_id, (None, None))
-        return {"hardest_pair": words, "stretch": None if stretch is None else round(stretch, 2)}
+        m = measures.get(case_id, {})
+        stretch = m.get("stretch")
+        return {"hardest_pair": m.get("pair"), "stretch": None if stretch is None else round(stretch, 2),
+                "path_crossings": m.get("crossings")}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
                             "kind": r["failure_kind"], "reason": r["failure_reason"],
                             "folded_constraints": [int(v) for v in str(r.get("folded_constraints") or "").split()],
                             **hardest(r["case_id"])}
                            for r in rows if not r["success"]]
-    classes = []
-    for lo, hi in zip((0,) + STRETCH_CLASSES, STRETCH_CLASSES + (None,)):
-        sel = [r for r in corpus if r["case_id"] in stretches and lo <= stretches[r["case_id"]][1]
-               and (hi is None or stretches[r["case_id"]][1] < hi)]
-        classes.append({"from": lo, "below": hi, **rate_block(sel)})
-    summary["by_stretch"] = {"classes": classes,
-                             "unmeasured": len([r for r in corpus if r["case_id"] not in stretches])}
+    def by_classes(rows_measured, key, upper_ends):
+        value = {r["case_id"]: measures.get(r["case_id"], {}).get(key) for r in rows_measured}
+        classes = []
+        for lo, hi in zip((0,) + upper_ends, upper_ends + (None,)):
+            sel = [r for r in rows_measured if value[r["case_id"]] is not None and lo <= value[r["case_id"]]
+                   and (hi is None or value[r["case_id"]] < hi)]
+            classes.append({"from": lo, "below": hi, **rate_block(sel)})
+        return {"classes": classes, "unmeasured": sum(1 for v in value.values() if v is None)}
+    summary["by_stretch"] = by_classes(corpus, "stretch", STRETCH_CLASSES)
+    summary["by_crossings"] = by_classes([r for r in corpus if r["regime"] != "similarity"], "crossings",
+                                         CROSSING_CLASSES)
     summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
                                 for r in rows if int(r["disagreement"] or 0)]
     summary["against_previous"] = against_previous(rows, previous) if previous else None
@@ -896,27 +929,55 @@ def comparison_line(s):
     return [text + ("; " + "; ".join(changed) if changed else "; no case changed verdict") + "."]
 
 
+def measure_table(block, intro, column, unmeasured, counts=False):
+    """Success by classes of a measure of the targets (by_stretch, by_crossings), after `intro`;
+    a count's classes are named by their first and last values."""
+    if not block:
+        return []
+
+    def name(c):
+        if c["below"] is None:
+            return f"≥ {c['from']:g}"
+        if counts:
+            return f"{c['from']}" if c["below"] == c["from"] + 1 else f"{c['from']}–{c['below'] - 1}"
+        return f"{c['from']:g}–{c['below']:g}"
+    lines = []
+    if any(c["cases"] for c in block["classes"]):
+        lines += [intro, ""]
+        lines += table([column, "cases", "certified", "success"],
+                       [[name(c), c["cases"], c["certified"], pct(c["success_rate"])]
+                        for c in block["classes"] if c["cases"]])
+        lines.append("")
+    if block["unmeasured"]:
+        lines += [f"{block['unmeasured']} corpus case(s) have no measured {unmeasured} (no readable reference "
+                  "layout or constraints, or targets it cannot measure).", ""]
+    return lines
+
+
 def stretch_table(s):
     """Success by the stretch of each case's hardest pair (hardest_pair), with what it means."""
-    st = s.get("by_stretch")
-    if not st:
-        return []
-    lines = []
-    if any(c["cases"] for c in st["classes"]):
-        lines += ["How hard the targets are, by the stretch of each case's *hardest pair*: of all pairs of constrained "
-                  "vertices, the one whose offset the targets change the most relative to the pair's distance in the "
-                  "disk's reference layout, after the similarity that best maps that layout onto the targets and in "
-                  "the units of that fitted layout. When the other targets keep their reference layout, a pair that "
-                  "trades places scores about 2; a close pair asked to end many times its distance apart scores far "
-                  "more. It measures how much the targets ask, not whether a layout meets them.", ""]
-        lines += table(["hardest-pair stretch", "cases", "certified", "success"],
-                       [[f"{c['from']:g}–{c['below']:g}" if c["below"] is not None else f"≥ {c['from']:g}",
-                         c["cases"], c["certified"], pct(c["success_rate"])] for c in st["classes"] if c["cases"]])
-        lines.append("")
-    if st["unmeasured"]:
-        lines += [f"{st['unmeasured']} corpus case(s) have no measured stretch (no readable reference layout or "
-                  "constraints, or targets it cannot measure).", ""]
-    return lines
+    return measure_table(
+        s.get("by_stretch"),
+        "How hard the targets are, by the stretch of each case's *hardest pair*: of all pairs of constrained "
+        "vertices, the one whose offset the targets change the most relative to the pair's distance in the "
+        "disk's reference layout, after the similarity that best maps that layout onto the targets and in "
+        "the units of that fitted layout. When the other targets keep their reference layout, a pair that "
+        "trades places scores about 2; a close pair asked to end many times its distance apart scores far "
+        "more. It measures how much the targets ask, not whether a layout meets them.",
+        "hardest-pair stretch", "stretch")
+
+
+def crossings_table(s):
+    """Success by path crossings (path_crossings), outside the similarity regime, with what it means."""
+    return measure_table(
+        s.get("by_crossings"),
+        "How often the targets ask constrained vertices to pass each other, by *path crossings*: the pairs "
+        "of constrained vertices whose straight paths from the disk's reference layout to their targets "
+        "cross. Every regime but `similarity`, whose targets are a turned copy of the reference: there the "
+        "paths cross by the dozen without asking any vertex to pass another. A mirror's paths run side by "
+        "side and cross none; a swap's cross by the dozen. Like the stretch, it measures how much the "
+        "targets ask, not whether a layout meets them.",
+        "path crossings", "path crossings", counts=True)
 
 
 def summary_markdown(s, plot_prefix="", failures_limit=None):
@@ -939,6 +1000,7 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
         lines += table(["disk making", "cases", "certified", "success"],
                        [[g, b["cases"], b["certified"], pct(b["success_rate"])] for g, b in s["by_making"].items()]) + [""]
         lines += stretch_table(s)
+        lines += crossings_table(s)
         lines += table(["vertices", "cases", "median solve time", "median wall time", "max solve time", "median peak RSS"],
                        [[name, b["cases"], secs(b["median_solver_seconds"]), secs(b["median_wall_seconds"]),
                          secs(b["max_solver_seconds"]),
@@ -969,8 +1031,10 @@ def summary_markdown(s, plot_prefix="", failures_limit=None):
 
         def listed(ids, k=6):
             return ", ".join(map(str, ids[:k])) + (f" (+{len(ids) - k})" if len(ids) > k else "")
-        lines += table(["case", "vertices", "constraints", "kind", "hardest pair", "folded constraints", "reason"],
+        lines += table(["case", "vertices", "constraints", "kind", "hardest pair", "path crossings",
+                        "folded constraints", "reason"],
                        [[f["case_id"], f["vertices"], f["constraints"], f["kind"], f.get("hardest_pair") or "",
+                         "" if f.get("path_crossings") is None else f["path_crossings"],
                          listed(f.get("folded_constraints") or []), f["reason"].replace("|", "/")]
                         for f in shown])
         if len(shown) < len(fails):

@@ -2,7 +2,7 @@
 """Unit tests of bench/run.py's summary arithmetic (ctest: bench_runner): the comparison with the
 previous published run, the quantiles it reports, and issue 3's 100k-vertex interpolation; and of
 the sweep subset's plan (make_corpus.plan) and its refusal to publish; and of the hardest pair of
-constrained vertices that the summary classes cases by."""
+constrained vertices and the path crossings that the summary classes cases by."""
 import math
 import random
 import statistics
@@ -236,6 +236,52 @@ class HardestPair(unittest.TestCase):
         self.assertEqual([v for k, v in counted.items() if k >= 4], [(1, 0)])   # 50 away from its neighbours
         self.assertEqual(s["by_stretch"]["unmeasured"], 0)
         self.assertRegex(s["failures"][0]["hardest_pair"], r"^(3 and \d+|\d+ and 3): \d+\.\d× their distance$")
+
+
+
+class PathCrossings(unittest.TestCase):
+    def test_paths_that_cross_count_once_per_pair(self):
+        reference = {0: (0, 0), 1: (2, 0), 2: (5, 5)}
+        self.assertEqual(run.path_crossings(reference, {0: (2, 2), 1: (0, 2), 2: (5, 6)}), 1)
+        reference[2] = (0.2, -1)   # a third path across both, away from where they cross
+        self.assertEqual(run.path_crossings(reference, {0: (2, 2), 1: (0, 2), 2: (1.2, 3)}), 3)
+
+    def test_a_mirror_crosses_nothing_but_a_swap_does(self):
+        rng = random.Random(5)
+        reference = {v: (rng.uniform(-1, 1), rng.uniform(-1, 1)) for v in range(15)}
+        mirrored = {v: (-x, y) for v, (x, y) in reference.items()}   # paths run side by side
+        self.assertEqual(run.path_crossings(reference, mirrored), 0)
+        order = sorted(reference)
+        shifted = {v: reference[order[(i + 5) % len(order)]] for i, v in enumerate(order)}
+        self.assertGreater(run.path_crossings(reference, shifted), 5)
+
+    def test_touching_overlapping_and_shared_ends_are_no_crossing(self):
+        triangle = {0: (0, 0), 1: (1, 0), 2: (0, 1)}
+        turned = {0: (1, 0), 1: (0, 1), 2: (0, 0)}   # each goes where the next one starts
+        self.assertEqual(run.path_crossings(triangle, turned), 0)
+        line = {0: (0, 0), 1: (1, 0)}
+        self.assertEqual(run.path_crossings(line, {0: (1, 0), 1: (0, 0)}), 0)   # along each other
+        self.assertEqual(run.path_crossings({0: (0, 0), 1: (1, -1)}, {0: (2, 0), 1: (1, 0)}), 0)   # touching
+
+    def test_what_it_cannot_measure_is_none(self):
+        self.assertIsNone(run.path_crossings({0: (0, 0), 1: (1, 0)}, {0: (float("nan"), 0), 1: (0, 0)}))
+
+    def test_the_summary_counts_cases_by_crossings_outside_the_similarity_regime(self):
+        reference = {0: (0, 0), 1: (2, 0), 2: (5, 5)}
+        crossing = {0: (2, 2), 1: (0, 2), 2: (5, 6)}
+        with tempfile.TemporaryDirectory() as tmp:
+            d = Path(tmp)
+            (d / "disk.ref.obj").write_text("".join(f"vt {x!r} {y!r}\n" for x, y in reference.values()))
+            (d / "x.constraints").write_text("".join(f"{v} {x!r} {y!r}\n" for v, (x, y) in crossing.items()))
+            rows = [dict(row(name, success=ok), set="corpus", regime=regime, making="as_is", detail="-",
+                         disk_file="disk.off", constraints_file="x.constraints", failure_kind="" if ok else "not_certified",
+                         failure_reason="" if ok else "flips remain", disagreement=0, energy_ratio=1, peak_rss_mb=1)
+                    for name, ok, regime in (("a", 0, "fold"), ("b", 1, "similarity"))]
+            s = run.summarize(rows, {"corpus_dir": str(d), "subset": "full"})
+        counted = {c["from"]: (c["cases"], c["certified"]) for c in s["by_crossings"]["classes"] if c["cases"]}
+        self.assertEqual(counted, {1: (1, 0)})   # the similarity case is left out
+        self.assertEqual(s["failures"][0]["path_crossings"], 1)
+        self.assertIn("| 1–7 | 1 | 0 | 0.0% |", run.crossings_table(s))
 
 
 if __name__ == "__main__":
