@@ -11,6 +11,8 @@
 //                             straight line (Alexa, Cohen-Or, Levin, "As-rigid-as-possible shape
 //                             interpolation", 2000). Fewer than 3 points, all on a line, or two
 //                             start points coinciding: straight lines.
+// InputError when from and to differ in size, a point is not finite or beyond 1e100, or t is
+// outside [0, 1].
 //
 // Why: two constrained vertices a few edges apart that trade places meet head-on on straight
 // lines, and the pull stalls with the mesh between them crushed; along these paths they turn

@@ -20,7 +20,8 @@ std::string to_json(const Result& result);
 
 struct SvgOptions {
   int size = 1024;  // width of the picture in pixels; the height follows the layout's aspect
-  bool draw_edges = true;  // mesh edges (turn off for very large meshes: the file grows with them)
+  bool draw_edges = true;  // outline every face (off: filled faces only, clearer where edges are
+                           // denser than pixels; the file keeps its size, a polygon per face)
 };
 
 void write_svg(const std::string& path, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,

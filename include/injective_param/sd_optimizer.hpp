@@ -9,6 +9,7 @@
 //                                         4 for an isometry, +inf if a face is degenerate in UV.
 //                                         Flipped faces contribute their (finite) value: the
 //                                         energy is meaningful only for flip-free layouts.
+//   symmetric_dirichlet(rest, F, UV)      the same from a RestShape made once.
 #pragma once
 
 #include <injective_param/detail/sparse_cholesky.hpp>

@@ -1,13 +1,18 @@
 // injective_param/similarity_fit.hpp — the rotation, uniform scale and translation that bring a
 // layout's constrained vertices closest to their targets (Eq. 3–4 of the paper).
 //
-//   T = fit_similarity(UV, constraints)   minimizes Σ_j |s R uv_j + t − target_j|² over the
-//                                         constrained vertices j. In complex numbers z_j (layout)
-//                                         and w_j (target): a = s e^{iθ} is the linear least
-//                                         squares solution after both centroids are moved to the
-//                                         origin, t = w̄ − a z̄ (the centroids coincide).
+//   T = fit_similarity(UV, constraints, opts)   minimizes Σ_j |s R uv_j + t − target_j|² over
+//                                         the constrained vertices j. In complex numbers z_j
+//                                         (layout) and w_j (target): a = s e^{iθ} is the linear
+//                                         least squares solution after both centroids are moved
+//                                         to the origin, t = w̄ − a z̄ (the centroids coincide),
+//                                         except that s is raised to at least
+//                                         opts.min_relative_scale (0.5) times the targets' spread
+//                                         over the layout's: targets that do not follow the
+//                                         layout (s near 0) would shrink it to a point.
 //                                         One constraint (or none): translation only.
-//                                         InputError for a constrained vertex outside UV.
+//                                         InputError for a constrained vertex outside UV or an
+//                                         option out of range.
 //   apply(T, UV)                          s R uv + t for every row; orientation-preserving, so an
 //                                         injective layout stays injective.
 #pragma once

@@ -1,8 +1,13 @@
 // injective_param/verify.hpp — exact certificate of global injectivity.
 //
-//   verify(V, F, UV, constraints)   certificate of the layout UV (n×2) of the disk mesh (V, F).
+//   verify(V, F, UV, constraints, opts)   certificate of the layout UV (n×2) of the disk mesh
+//                                   (V, F); opts.constraint_tolerance (1e-9, relative to the
+//                                   layout's bounding-box diagonal) decides constraints_satisfied.
 //   verify(F, UV)                   the same without 3D geometry or constraints: works on any
 //                                   triangulation, e.g. the union of P and its scaffold.
+//   count_nonpositive_triangles(F, X), nonpositive_triangles(F, X)   the orientation test alone:
+//                                   how many, and which, triangles are not strictly positive.
+//   to_json(certificate)            the certificate as a JSON object.
 //
 // Every yes/no answer uses exact orientation predicates (CGAL Epick) on the double UVs as given:
 // a triangle passes only if its signed area is strictly positive; the boundary is simple only if
