@@ -703,8 +703,8 @@ struct Pipeline {
     return control.is_stop_requested() ? "stopped on request" : "time limit reached";
   }
 
-  Result run() {
-    const auto start = StageControl::Clock::now();
+  // `start`: when solve() was entered, so that Result::seconds covers the whole call.
+  Result run(StageControl::Clock::time_point start) {
     const int n = static_cast<int>(V.rows());
     boundary_loop = analyze_topology(F, n).boundary_loops.front();
     mesh_rest = rest_shape(V, F);
@@ -805,6 +805,9 @@ void validate_solve_options(const Options& options) {
 
 Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const ConstraintMap& constraints,
              const Options& options) {
+  // The time limit and Result::seconds count the input checks too (validate_for_solve is a
+  // pass over the whole mesh).
+  const auto entered = StageControl::Clock::now();
   validate_solve_options(options);  // first: it is cheap
   std::vector<std::string> warnings = validate_disk_mesh(V, F);
   validate_constraints(F, static_cast<int>(V.rows()), constraints);
@@ -812,10 +815,9 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
   Pipeline pipeline{V, F, constraints, options, {}, {}, {}, {}, 1, {}};
   // A limit past the clock's range (about 292 years of nanoseconds from its epoch) is none: the
   // sum would overflow into the past and stop the run at once.
-  const auto now = StageControl::Clock::now();
-  const double seconds_left_on_clock = std::chrono::duration<double>(StageControl::Clock::time_point::max() - now).count();
+  const double seconds_left_on_clock = std::chrono::duration<double>(StageControl::Clock::time_point::max() - entered).count();
   if (options.time_limit_s > 0 && options.time_limit_s < 0.5 * seconds_left_on_clock)
-    pipeline.control.deadline = now + std::chrono::duration_cast<StageControl::Clock::duration>(
+    pipeline.control.deadline = entered + std::chrono::duration_cast<StageControl::Clock::duration>(
                                           std::chrono::duration<double>(options.time_limit_s));
   pipeline.control.stop_requested = options.stop_requested;
   if (options.progress)
@@ -828,7 +830,7 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
         throw;
       }
     };
-  Result result = pipeline.run();
+  Result result = pipeline.run(entered);
   result.warnings = std::move(warnings);
   return result;
 }

@@ -4,6 +4,8 @@
 //       mesh         disk-topology OpenMesh triangle mesh (mesh.hpp); on return its vertex
 //                    texcoords hold result.uv.
 //       constraints  vertex index -> target (u, v); met exactly (bit for bit) on success.
+//   result = solve(V, F, constraints, options)   the same on Eigen matrices: V n×3, F m×3; the UVs
+//                    are in result.uv (n×2).
 //   result = solve(V, F, b, bc, options)      libigl-style: V n×3, F m×3, b k constrained vertex
 //                    ids, bc k×2 targets (row j for vertex b(j)); a vertex may repeat with the
 //                    same target. bc is an Eigen::MatrixX2d: a MatrixXd of another width
@@ -15,9 +17,11 @@
 // go back to 5 while flips remain, 7 sd_optimizer. If flips still remain after 6 (a constrained
 // vertex dragged many rings away), 5' restarts from the fitted P0 and pulls the constrained
 // vertices to their targets through injective layouts (pull_to_targets), then runs 5–6 again
-// from there: harder each time, then farthest first, then along turning paths (pull_path.hpp),
-// each of these with the step rules of Options::pull_methods in turn; if all of that fails, it
-// starts over from P0s made by other inits (Options::restart_inits). The jump and the pulls from
+// from there: each route harder each time (Options::pull_strengths), the routes in turn
+// (straight, farthest first, along turning paths of pull_path.hpp, each constrained vertex with
+// its rings carried as a handle), all of them with the first step rule of
+// Options::pull_methods, then again with the next; if all of that fails, it starts over from
+// P0s made by other inits (Options::restart_inits). The jump and the pulls from
 // one P0 run Options::threads at a time, and the first in their order to certify wins, unless its
 // layout is still far more distorted than P0 after step 7: then the first pull of each later route
 // and step rule runs too and the least distorted certified layout is kept
@@ -135,7 +139,8 @@ struct Result {
                                // the solve stopped before it
   double initial_energy = 0;   // SD energy of the unconstrained P0
   double energy = 0;           // SD energy of uv
-  double seconds = 0;
+  double seconds = 0;          // wall-clock time of the solve() call, input checks and the final
+                               // certificate included
 };
 
 Result solve(Mesh& mesh, const ConstraintMap& constraints, const Options& options = {});
