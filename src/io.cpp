@@ -764,9 +764,9 @@ class OffReader {
   // The face lines whose values after the corners are no colour, as a message.
   std::string long_face_text() const {
     return std::to_string(long_face_lines_) + " face line(s) with values after the corners that are no colour "
-           "(1, 3 or 4 values) or look like another face, though OFF has one face per line (first: line " +
+           "(1, 3 or 4 numbers) or look like another face, though OFF has one face per line (first: line " +
            std::to_string(first_long_face_line_) + ", " + std::to_string(first_long_face_extra_) +
-           " values after the corners)";
+           (first_long_face_extra_ == 1 ? " value" : " values") + " after the corners)";
   }
 
   // The keyword is optional, and the counts may follow it on the same line.
@@ -823,17 +823,21 @@ class OffReader {
       corners.push_back(static_cast<int>(index));
     }
     check_distinct_corners(corners, where, 0);
-    // Values after the corners are a colour (1, 3 or 4 of them) or nothing. Integers that count
+    // Values after the corners are a colour (1, 3 or 4 numbers) or nothing. Integers that count
     // themselves, like `3 0 2 3`, are more likely a second face on the line than an RGBA.
     const long long extra = static_cast<long long>(tokens_.size()) - 1 - k;
     const auto integer = [](std::string_view token) {
       long long value = 0;
       return parse_number(token, value) == ParseStatus::Ok;
     };
+    const auto number = [](std::string_view token) {
+      double value = 0;
+      return parse_number(token, value) == ParseStatus::Ok;
+    };
     long long count = 0;
     const bool another_face = extra >= 4 && std::all_of(tokens_.begin() + k + 1, tokens_.end(), integer) &&
                               parse_number(tokens_[k + 1], count) == ParseStatus::Ok && count == extra - 1;
-    const bool colour = extra == 1 || extra == 3 || extra == 4;
+    const bool colour = (extra == 1 || extra == 3 || extra == 4) && std::all_of(tokens_.begin() + k + 1, tokens_.end(), number);
     if (extra != 0 && (!colour || another_face) && long_face_lines_++ == 0)
       first_long_face_line_ = where.line, first_long_face_extra_ = extra;
   }

@@ -723,6 +723,11 @@ TEST_CASE("OFF errors", "[io]") {
     const std::string colours = dir.file("colours.off", square + "3 0 1 2 255 0 0 255\n3 0 2 3 0.5 0.5 0.5\n");
     CHECK(read_mesh(colours).warnings.empty());
     CHECK(read_mesh(dir.file("index.off", square + "3 0 1 2 7\n3 0 2 3\n")).warnings.empty());
+    // A colour is numbers: a word in its place is named like any other stray value.
+    const std::string word = dir.file("word.off", square + "3 0 1 2\n3 0 2 3 junk\n");
+    const MeshData worded = read_mesh(word);
+    REQUIRE(worded.warnings.size() == 1);
+    CHECK_THAT(worded.warnings[0], Contains(word + ": 1 face line(s)") && Contains("(first: line 8, 1 value after the corners)"));
   }
 }
 
