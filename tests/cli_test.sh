@@ -162,12 +162,14 @@ rc=$?
 [ "$rc" -eq 130 ] || [ "$rc" -eq 143 ] && ok || ko "SIGINT then SIGTERM: exit $rc, expected 130 or 143 (ended by the second signal)"
 set +m
 # Started with SIGINT ignored (a script's background job, job control off), solve leaves it
-# ignored; SIGTERM still stops it with the files written.
-"$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" >"$TMP/stopped.out" 2>"$TMP/stopped.err" &
+# ignored; SIGTERM still stops it with the files written. One thread, and a short wait for a
+# SIGINT that was not ignored to end it: the whole solve takes about 3 s on two.
+"$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" -o "$TMP/stopped.obj" --threads 1 \
+  >"$TMP/stopped.out" 2>"$TMP/stopped.err" &
 pid=$!
 wait_for_pulls
 kill -INT $pid
-sleep 1
+sleep 0.3
 kill -0 $pid 2>/dev/null && ok || ko "an ignored SIGINT ended the solve"
 kill -TERM $pid
 wait $pid
@@ -189,6 +191,10 @@ expect 1 "^error: .*cw_met.txt: .*face 0.*clockwise" -- "$CLI" solve "$EX/saddle
 expect 2 "^NOT injective: [1-9][0-9]* flipped.*max constraint residual 0 " -- "$CLI" check "$EX/saddle.obj" "$TMP/cw_met.txt" "$TMP/mirror.obj"
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
+# -o writes OBJ: a name promising OFF or PLY is refused before any work, and no file appears.
+expect 1 "^error: -o writes an OBJ file .*'$TMP/a.OFF' is named as off; name it .obj" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.OFF"
+expect 1 "^error: -o writes an OBJ file .*named as ply" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/a.ply"
+if [ ! -e "$TMP/a.OFF" ] && [ ! -e "$TMP/a.ply" ]; then ok; else ko "a refused -o name was written"; fi
 expect 1 "^error: .*--time-limit" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit -3
 expect 1 "^error: .*--time-limit expects a number, got '0x10'" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit 0x10
 expect 0 "^success: certified" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --time-limit 1e300
@@ -317,7 +323,15 @@ grep -v '^vt' "$DATA/grid.obj" >"$TMP/nouv.obj"
 expect 1 "^error: .*(texture|UV|vt)" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/nouv.obj"
 expect 1 "^error: .*vertices" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$DATA/strip_overlap.obj"
 head -n -1 "$DATA/grid_valid.obj" >"$TMP/fewer.obj"
-expect 1 "^error: .*faces differ" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/fewer.obj"
+expect 1 "^error: .*faces differ.*: 7 faces against the mesh's 8" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/fewer.obj"
+# The first face that differs is named: turned over, or joining other vertices. The same faces
+# listed in another order and from other corners are the same mesh.
+sed 's#^f 2/2 3/3 6/6$#f 2/2 6/6 3/3#' "$DATA/grid_valid.obj" >"$TMP/turned.obj"
+expect 1 "^error: .*faces differ.*: face 2 \(vertices 1 5 2\) is reversed from the mesh's" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/turned.obj"
+sed 's#^f 2/2 3/3 6/6$#f 2/2 3/3 7/7#' "$DATA/grid_valid.obj" >"$TMP/rewired.obj"
+expect 1 "^error: .*faces differ.*: face 2 \(vertices 1 2 6\) is none of the mesh's" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/rewired.obj"
+{ grep -v '^f ' "$DATA/grid_valid.obj"; grep '^f ' "$DATA/grid_valid.obj" | tac | awk '{print $1, $3, $4, $2}'; } >"$TMP/reordered.obj"
+expect 0 "^injective" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/reordered.obj"
 
 # --- outputs through descriptors, links and limits ---
 S_OBJ=$EX/saddle.obj

@@ -290,6 +290,17 @@ std::string why_not_writable(const std::string& output) {
   return "";
 }
 
+// -o writes OBJ whatever the name says: a name that promises another format the tool reads
+// (OFF, PLY) would give a file that readers of that format reject, or misread.
+void require_obj_name(const std::string& output) {
+  std::string extension = fs::path(output).extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (extension == ".off" || extension == ".ply")
+    throw UsageError("-o writes an OBJ file (positions and vt texture coordinates), but '" + output +
+                     "' is named as " + extension.substr(1) + "; name it .obj");
+}
+
 // Before any work: an output must not replace an input (the user did not ask for that) or
 // another output, and must be writable, so that a long solve is not lost at the end.
 void check_output_paths(const std::vector<std::string>& outputs, const std::vector<std::string>& inputs) {
@@ -384,6 +395,7 @@ int cmd_solve(int argc, char** argv) {
   std::vector<std::string> outputs{output};
   for (const auto& extra : {report, svg})
     if (!extra.empty()) outputs.push_back(extra);
+  require_obj_name(output);
   check_output_paths(outputs, {mesh_path, constraints_path});
 
   ip::Options options;
@@ -515,6 +527,7 @@ int cmd_tutte(int argc, char** argv) {
     else if (w == "mean-value") options.weights = ip::TutteWeights::MeanValue;
     else throw UsageError("--weights expects mean-value or uniform, got '" + w + "'");
   }
+  require_obj_name(output);
   check_output_paths({output}, {path});
   const ip::MeshData data = load_disk_mesh(path);
   const Eigen::MatrixX2d UV = ip::tutte_embedding(data.V, data.F, options);
@@ -524,18 +537,34 @@ int cmd_tutte(int argc, char** argv) {
   return certificate.success() ? kExitSuccess : kExitNotCertified;
 }
 
-// Faces as a sorted list of triangles, each rotated to start at its smallest corner, so that
-// two files describing the same oriented triangles compare equal.
-std::vector<std::array<int, 3>> canonical_faces(const Eigen::MatrixXi& F) {
-  std::vector<std::array<int, 3>> out(F.rows());
-  for (Eigen::Index f = 0; f < F.rows(); ++f) {
-    int c = 0;
-    for (int k = 1; k < 3; ++k)
-      if (F(f, k) < F(f, c)) c = k;
-    out[f] = {F(f, c), F(f, (c + 1) % 3), F(f, (c + 2) % 3)};
+// A triangle rotated to start at its smallest corner, so that the same oriented triangle
+// written from another corner compares equal.
+std::array<int, 3> canonical_face(int a, int b, int c) {
+  if (b < a && b < c) return {b, c, a};
+  if (c < a && c < b) return {c, a, b};
+  return {a, b, c};
+}
+
+// Why RESULT's faces are not MESH's (empty when they are the same oriented triangles): the first
+// face of RESULT that MESH lacks, or the counts. A layout written by solve or tutte has them
+// all, in MESH's order; one written by another tool may list them in any order, from any corner.
+std::string face_difference(const Eigen::MatrixXi& result, const Eigen::MatrixXi& mesh) {
+  std::vector<std::array<int, 3>> faces(mesh.rows()), listed(result.rows());
+  for (Eigen::Index f = 0; f < mesh.rows(); ++f) faces[f] = canonical_face(mesh(f, 0), mesh(f, 1), mesh(f, 2));
+  std::sort(faces.begin(), faces.end());
+  for (Eigen::Index f = 0; f < result.rows(); ++f) {
+    listed[f] = canonical_face(result(f, 0), result(f, 1), result(f, 2));
+    if (std::binary_search(faces.begin(), faces.end(), listed[f])) continue;
+    const bool reversed =
+        std::binary_search(faces.begin(), faces.end(), canonical_face(result(f, 0), result(f, 2), result(f, 1)));
+    return "face " + std::to_string(f) + " (vertices " + std::to_string(result(f, 0)) + " " +
+           std::to_string(result(f, 1)) + " " + std::to_string(result(f, 2)) + ") is " +
+           (reversed ? "reversed from the mesh's" : "none of the mesh's");
   }
-  std::sort(out.begin(), out.end());
-  return out;
+  if (result.rows() != mesh.rows())
+    return std::to_string(result.rows()) + " faces against the mesh's " + std::to_string(mesh.rows());
+  std::sort(listed.begin(), listed.end());
+  return listed == faces ? "" : "a face is listed twice";
 }
 
 int cmd_check(int argc, char** argv) {
@@ -566,9 +595,10 @@ int cmd_check(int argc, char** argv) {
   if (result.V.rows() != n)
     throw ip::InputError(result_path + ": has " + std::to_string(result.V.rows()) + " vertices, " +
                          mesh_path + " has " + std::to_string(n));
-  if (result.F.rows() > 0 && canonical_faces(result.F) != canonical_faces(mesh.F))
-    throw ip::InputError(result_path + ": its faces differ from those of " + mesh_path +
-                         " (the layout must keep the mesh's connectivity and orientation)");
+  if (result.F.rows() > 0)
+    if (const std::string why = face_difference(result.F, mesh.F); !why.empty())
+      throw ip::InputError(result_path + ": its faces differ from those of " + mesh_path + ": " +
+                           with_file_faces(why, result) + " (the layout must keep the mesh's connectivity and orientation)");
 
   const ip::Certificate certificate = ip::verify(mesh.V, mesh.F, *result.UV, constraints, options);
   if (args.has("--json")) std::cout << ip::to_json(certificate) << "\n";
