@@ -340,6 +340,13 @@ S_C=$EX/saddle.constraints
 "$CLI" solve "$S_OBJ" "$S_C" -o /dev/stdout >"$TMP/stdout.obj" 2>"$TMP/stdout.err"
 "$CLI" check "$S_OBJ" "$S_C" "$TMP/stdout.obj" >/dev/null 2>&1 && grep -q '^success: certified' "$TMP/stdout.err" && ok ||
   ko "-o /dev/stdout > file is not a clean OBJ with the summary on stderr"
+# "-" is standard output too, and --name=value is --name value; no file named "-" appears.
+(cd "$TMP" && "$CLI" solve "$S_OBJ" "$S_C" --output=- --time-limit=1e300 >"$TMP/dash.obj" 2>"$TMP/dash.err")
+"$CLI" check "$S_OBJ" "$S_C" "$TMP/dash.obj" >/dev/null 2>&1 && grep -q '^success: certified' "$TMP/dash.err" &&
+  [ ! -e "$TMP/-" ] && ok || ko "-o - (as --output=-) is not standard output"
+expect 1 "^error: option --quiet takes no value, got 'yes'" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/a.obj" --quiet=yes
+expect 1 "^error: option --time-limit needs a value, got an empty one" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/a.obj" --time-limit=
+expect 1 "^error: unknown option '--bogus'" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/a.obj" --bogus=3
 # --report /dev/stdout >> log: appended, nothing the log held is lost.
 printf 'KEEP THIS LINE\n' >"$TMP/log.txt"
 "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/r1.obj" --report /dev/stdout --quiet >>"$TMP/log.txt" 2>/dev/null

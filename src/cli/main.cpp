@@ -18,6 +18,7 @@
 #include <functional>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -87,6 +88,8 @@ const char* kSolveHelp =
     "  --threads N            attempts at the targets run N at a time (default 0: one per\n"
     "                         core, at most 4); the layout is the same for every N\n"
     "  -q, --quiet            no progress and no summary\n"
+    "An option's value follows it or an '=' (--time-limit=60); an output named - is standard\n"
+    "output.\n"
     "\n"
     "Ctrl-C (SIGINT) or SIGTERM during the solve stops it as the time limit does: the files are\n"
     "written with the best layout so far, and the exit code says whether it is certified. A\n"
@@ -110,7 +113,7 @@ const char* kTutteHelp =
     "1 for bad input or usage (or out of memory, or an output that cannot be written), 3 for an\n"
     "internal error.\n"
     "\n"
-    "  -o, --output OUT.obj    result file (never one of the inputs)\n"
+    "  -o, --output OUT.obj    result file (never one of the inputs; - = standard output)\n"
     "  --weights W             mean-value (default) or uniform\n";
 
 const char* kCheckHelp =
@@ -137,13 +140,17 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
                 const std::vector<std::string>& flags, const std::map<std::string, std::string>& aliases = {}) {
   Args args;
   for (int i = first; i < argc; ++i) {
-    const std::string typed = argv[i];  // messages about its value say "-o" when "-o" was typed
+    std::string typed = argv[i];  // messages about its value say "-o" when "-o" was typed
+    // --name=value, as GNU tools take it, is --name value.
+    std::optional<std::string> attached;
+    if (const std::size_t equals = typed.find('='); typed.rfind("--", 0) == 0 && equals != std::string::npos)
+      attached = typed.substr(equals + 1), typed.erase(equals);
     const std::string a = aliases.count(typed) ? aliases.at(typed) : typed;
     if (a.size() > 1 && a[0] == '-') {
       if (std::find(with_value.begin(), with_value.end(), a) != with_value.end()) {
-        if (i + 1 >= argc) throw UsageError("option " + typed + " needs a value");
+        if (!attached && i + 1 >= argc) throw UsageError("option " + typed + " needs a value");
         if (args.values.count(a)) throw UsageError("option " + a + " is given twice");  // -o and --output alike
-        const std::string value = argv[++i];
+        const std::string value = attached ? *attached : argv[++i];
         // "-o --quiet" is a forgotten value, not a file named --quiet; "" is no file at all.
         const bool is_option = aliases.count(value) ||
                                std::find(with_value.begin(), with_value.end(), value) != with_value.end() ||
@@ -152,6 +159,7 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
         if (value.empty()) throw UsageError("option " + typed + " needs a value, got an empty one");
         args.values[a] = value;
       } else if (std::find(flags.begin(), flags.end(), a) != flags.end()) {
+        if (attached) throw UsageError("option " + typed + " takes no value, got '" + *attached + "'");
         args.flags.push_back(a);
       } else {
         throw UsageError("unknown option '" + a + "'");
@@ -290,6 +298,9 @@ std::string why_not_writable(const std::string& output) {
   return "";
 }
 
+// An output named "-" is standard output, as for most tools (not a file named "-").
+std::string output_path(const std::string& given) { return given == "-" ? "/dev/stdout" : given; }
+
 // -o writes OBJ whatever the name says: a name that promises another format the tool reads
 // (OFF, PLY) would give a file that readers of that format reject, or misread.
 void require_obj_name(const std::string& output) {
@@ -389,9 +400,9 @@ int cmd_solve(int argc, char** argv) {
   if (args.positional.size() != 2 || !args.values.count("--output"))
     throw UsageError("solve expects MESH CONSTRAINTS -o OUT.obj\n" + std::string(kSolveHelp));
   const std::string &mesh_path = args.positional[0], &constraints_path = args.positional[1];
-  const std::string& output = args.values.at("--output");
-  const std::string report = args.values.count("--report") ? args.values.at("--report") : "";
-  const std::string svg = args.values.count("--svg") ? args.values.at("--svg") : "";
+  const std::string output = output_path(args.values.at("--output"));
+  const std::string report = args.values.count("--report") ? output_path(args.values.at("--report")) : "";
+  const std::string svg = args.values.count("--svg") ? output_path(args.values.at("--svg")) : "";
   std::vector<std::string> outputs{output};
   for (const auto& extra : {report, svg})
     if (!extra.empty()) outputs.push_back(extra);
@@ -519,7 +530,7 @@ int cmd_tutte(int argc, char** argv) {
   if (args.positional.size() != 1 || !args.values.count("--output"))
     throw UsageError("tutte expects MESH and -o OUT.obj\n" + std::string(kTutteHelp));
   const std::string& path = args.positional[0];
-  const std::string& output = args.values.at("--output");
+  const std::string output = output_path(args.values.at("--output"));
   ip::TutteOptions options;
   if (args.values.count("--weights")) {
     const std::string& w = args.values.at("--weights");
