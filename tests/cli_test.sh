@@ -340,6 +340,25 @@ S_C=$EX/saddle.constraints
 "$CLI" solve "$S_OBJ" "$S_C" -o /dev/stdout >"$TMP/stdout.obj" 2>"$TMP/stdout.err"
 "$CLI" check "$S_OBJ" "$S_C" "$TMP/stdout.obj" >/dev/null 2>&1 && grep -q '^success: certified' "$TMP/stdout.err" && ok ||
   ko "-o /dev/stdout > file is not a clean OBJ with the summary on stderr"
+# A signal after the solve, while the files are written (strace holds each rename back 1.5 s),
+# ends the program once they all are, as that signal: exit 143, every file whole, no temporary
+# file left. Skipped where strace cannot trace. (SIGTERM: a background job here ignores SIGINT.)
+if command -v strace >/dev/null 2>&1 && strace -o /dev/null true >/dev/null 2>&1; then
+  rm -f "$TMP/w.obj" "$TMP/w.json" "$TMP"/.injective-param-*.tmp
+  strace -f -o /dev/null -e trace=rename -e inject=rename:delay_enter=1500000 \
+    "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/w.obj" --report "$TMP/w.json" >/dev/null 2>"$TMP/w.err" &
+  tracer=$!
+  for _ in $(seq 200); do ls "$TMP"/.injective-param-*.tmp >/dev/null 2>&1 && break; sleep 0.05; done
+  kill -TERM "$(pgrep -P $tracer)"
+  wait $tracer
+  rc=$?
+  [ "$rc" -eq 143 ] && grep -q "quitting once the files are written" "$TMP/w.err" &&
+    "$CLI" check "$S_OBJ" "$S_C" "$TMP/w.obj" >/dev/null 2>&1 && python3 -m json.tool "$TMP/w.json" >/dev/null &&
+    ! ls "$TMP"/.injective-param-*.tmp >/dev/null 2>&1 && ok ||
+    ko "SIGTERM while the files are written: exit $rc (want 143), files whole, no temporary left"
+else
+  skip "SIGTERM while the files are written (no strace that can trace here)"
+fi
 # "-" is standard output too, and --name=value is --name value; no file named "-" appears.
 (cd "$TMP" && "$CLI" solve "$S_OBJ" "$S_C" --output=- --time-limit=1e300 >"$TMP/dash.obj" 2>"$TMP/dash.err")
 "$CLI" check "$S_OBJ" "$S_C" "$TMP/dash.obj" >/dev/null 2>&1 && grep -q '^success: certified' "$TMP/dash.err" &&

@@ -92,8 +92,9 @@ const char* kSolveHelp =
     "output.\n"
     "\n"
     "Ctrl-C (SIGINT) or SIGTERM during the solve stops it as the time limit does: the files are\n"
-    "written with the best layout so far, and the exit code says whether it is certified. A\n"
-    "second one ends the program at once, writing nothing more.\n";
+    "written with the best layout so far, and the exit code says whether it is certified. After\n"
+    "the solve, while the files are written, it ends the program once they are (exit 130 or\n"
+    "143). A second one ends the program at once, writing nothing more.\n";
 
 const char* kInfoHelp =
     "usage: injective-param info MESH\n"
@@ -341,27 +342,53 @@ std::atomic<bool> stop_requested{false};
 constexpr std::array<int, 2> kStopSignals = {SIGINT, SIGTERM};
 std::array<std::atomic<bool>, 2> stop_signal_handled{};  // set while both signals are blocked
 std::atomic<bool> announce_stop{true};
-static_assert(std::atomic<bool>::is_always_lock_free, "a signal handler may only touch lock-free atomics");
+// Once solve() has returned there is nothing left to stop: a first signal then quits, but only
+// when the files under way are written (files_written()), so that none is left half-made as a
+// temporary file beside its target.
+std::atomic<bool> writing_files{false};
+std::atomic<int> quit_when_written{0};  // the signal to end the program with, once they are
+static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free,
+              "a signal handler may only touch lock-free atomics");
 
-extern "C" void request_stop(int signal) {
-  const int saved_errno = errno;
+void restore_default_actions() {
   struct sigaction default_action {};
   default_action.sa_handler = SIG_DFL;
   sigemptyset(&default_action.sa_mask);
+  for (std::size_t i = 0; i < kStopSignals.size(); ++i)
+    if (stop_signal_handled[i]) sigaction(kStopSignals[i], &default_action, nullptr);
+}
+
+extern "C" void request_stop(int signal) {
+  const int saved_errno = errno;
   if (stop_requested.exchange(true)) {  // the second: its default action, once this handler returns
+    struct sigaction default_action {};
+    default_action.sa_handler = SIG_DFL;
+    sigemptyset(&default_action.sa_mask);
     sigaction(signal, &default_action, nullptr);
     raise(signal);
     errno = saved_errno;
     return;
   }
-  for (std::size_t i = 0; i < kStopSignals.size(); ++i)
-    if (stop_signal_handled[i]) sigaction(kStopSignals[i], &default_action, nullptr);
+  const bool writing = writing_files;
+  if (writing) quit_when_written = signal;
+  restore_default_actions();  // sigaction is async-signal-safe
   if (announce_stop) {
-    static const char message[] =
+    static const char stopping[] =
         "\ninjective-param: stopping with the best layout so far (again to quit at once)\n";
-    [[maybe_unused]] const ssize_t written = write(STDERR_FILENO, message, sizeof message - 1);  // async-signal-safe
+    static const char quitting[] =
+        "\ninjective-param: quitting once the files are written (again to quit at once)\n";
+    // async-signal-safe
+    [[maybe_unused]] const ssize_t written = writing ? write(STDERR_FILENO, quitting, sizeof quitting - 1)
+                                                     : write(STDERR_FILENO, stopping, sizeof stopping - 1);
   }
   errno = saved_errno;
+}
+
+// The files are written: signals take their default actions again (nothing is left to save),
+// and a quit asked for while they were written ends the program now, as that signal would have.
+void files_written() {
+  restore_default_actions();
+  if (const int signal = quit_when_written) raise(signal);
 }
 
 void stop_on_interrupt(bool announce) {
@@ -460,6 +487,7 @@ int cmd_solve(int argc, char** argv) {
   options.stop_requested = &stop_requested;
   stop_on_interrupt(!args.has("--quiet"));
   const ip::Result result = ip::solve(mesh.V, mesh.F, constraints, options);
+  writing_files = true;
   ip::write_obj(output, mesh.V, mesh.F, result.uv);
   if (!report.empty()) {
     // The reader's warnings too (polygons fan-triangulated: the report's faces are triangles).
@@ -468,6 +496,7 @@ int cmd_solve(int argc, char** argv) {
     ip::write_text_file(report, ip::to_json(reported));
   }
   if (!svg.empty()) ip::write_svg(svg, mesh.F, result.uv, constraints);
+  files_written();
   if (!args.has("--quiet")) {
     std::ostream& summary = summary_to_stderr(outputs) ? std::cerr : std::cout;
     char figures[256];
