@@ -36,6 +36,12 @@
 //                                    two or more targets must span >= 1e-25 and >= 1e-9 of their
 //                                    distance from the origin (largest |u| or |v|); a single
 //                                    target must lie within 1e9 times the mesh's size of the origin.
+//   faces_around_vertices(F, n)      each vertex's faces, in face order.
+//   has_zero_area(a, b, c), turns_along(a, b, c, normal)   the rounding-aware tests of a 3D
+//                                    triangle that validation and the polygon fanning use.
+// For messages and the stages' own checks: largest_coordinate (1e25, the inputs' bound),
+// largest_working_coordinate (1e100, between stages), within_range, supported_range and
+// shortest_decimal (a bound spelled as a reader writes it).
 #pragma once
 
 #include <injective_param/errors.hpp>
