@@ -769,12 +769,13 @@ def summarize(rows, info, previous=None):
                                      "met": None if large is None else large[0] < TARGET_LARGE_S}}
     corpus_dir = Path(info.get("corpus_dir", "."))
     measures = target_measures(corpus, corpus_dir)
+    regime_of = {r["case_id"]: r["regime"] for r in rows}   # path crossings mean nothing for a similarity
 
     def hardest(case_id):
         m = measures.get(case_id, {})
         stretch = m.get("stretch")
         return {"hardest_pair": m.get("pair"), "stretch": None if stretch is None else round(stretch, 2),
-                "path_crossings": m.get("crossings")}
+                "path_crossings": None if regime_of.get(case_id) == "similarity" else m.get("crossings")}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
                             "kind": r["failure_kind"], "reason": r["failure_reason"],
@@ -975,7 +976,7 @@ def crossings_table(s):
         "of constrained vertices whose straight paths from the disk's reference layout to their targets "
         "cross. Every regime but `similarity`, whose targets are a turned copy of the reference: there the "
         "paths cross by the dozen without asking any vertex to pass another. A mirror's paths run side by "
-        "side and cross none; a swap's cross by the dozen. Like the stretch, it measures how much the "
+        "side and cross none; a swap's from none to dozens. Like the stretch, it measures how much the "
         "targets ask, not whether a layout meets them.",
         "path crossings", "path crossings", counts=True)
 

@@ -238,7 +238,6 @@ class HardestPair(unittest.TestCase):
         self.assertRegex(s["failures"][0]["hardest_pair"], r"^(3 and \d+|\d+ and 3): \d+\.\d× their distance$")
 
 
-
 class PathCrossings(unittest.TestCase):
     def test_paths_that_cross_count_once_per_pair(self):
         reference = {0: (0, 0), 1: (2, 0), 2: (5, 5)}
@@ -276,11 +275,12 @@ class PathCrossings(unittest.TestCase):
             rows = [dict(row(name, success=ok), set="corpus", regime=regime, making="as_is", detail="-",
                          disk_file="disk.off", constraints_file="x.constraints", failure_kind="" if ok else "not_certified",
                          failure_reason="" if ok else "flips remain", disagreement=0, energy_ratio=1, peak_rss_mb=1)
-                    for name, ok, regime in (("a", 0, "fold"), ("b", 1, "similarity"))]
+                    for name, ok, regime in (("a", 0, "fold"), ("b", 1, "similarity"), ("c", 0, "similarity"))]
             s = run.summarize(rows, {"corpus_dir": str(d), "subset": "full"})
         counted = {c["from"]: (c["cases"], c["certified"]) for c in s["by_crossings"]["classes"] if c["cases"]}
-        self.assertEqual(counted, {1: (1, 0)})   # the similarity case is left out
-        self.assertEqual(s["failures"][0]["path_crossings"], 1)
+        self.assertEqual(counted, {1: (1, 0)})   # the similarity cases are left out
+        crossings = {f["case_id"]: f["path_crossings"] for f in s["failures"]}
+        self.assertEqual(crossings, {"a": 1, "c": None})
         self.assertIn("| 1–7 | 1 | 0 | 0.0% |", run.crossings_table(s))
 
 
