@@ -104,10 +104,10 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
   std::vector<int> restart_inits = {0, -1, 3, 20};  // when all of that fails: steps 2–5' again from
                                  // P0s of these InitOptions::scaf_iterations (0 = Tutte, -1 =
                                  // converged), in turn; empty = none
-  double time_limit_s = 0;       // wall-clock budget of the whole solve, final exact check included;
-                                 // 0 or a budget beyond the clock's range (centuries) = none; < 0
-                                 // is an InputError. The Tutte embedding always runs to its end
-                                 // (288k vertices: 7 s)
+  double time_limit_s = 0;       // wall-clock budget of the whole solve, input checks and final exact
+                                 // check included; 0 or a budget beyond the clock's range
+                                 // (centuries) = none; < 0 is an InputError. The Tutte
+                                 // embedding always runs to its end (288k vertices: 7 s)
   int threads = 0;  // the jump and the pulls from one P0 run this many at a time, in their order,
                     // each on its own thread with its own copy of the problem (memory grows with
                     // it); the outcome is that of running them one by one (only a time limit or
@@ -139,8 +139,9 @@ struct Result {
                                // the solve stopped before it
   double initial_energy = 0;   // SD energy of the unconstrained P0
   double energy = 0;           // SD energy of uv
-  double seconds = 0;          // wall-clock time of the solve() call, input checks and the final
-                               // certificate included
+  double seconds = 0;          // wall-clock time of solve(V, F, constraints), input checks and the
+                               // final certificate included (the other overloads' conversions
+                               // before and after it aside)
 };
 
 Result solve(Mesh& mesh, const ConstraintMap& constraints, const Options& options = {});

@@ -149,8 +149,10 @@ inline double symmetric_dirichlet(const Eigen::MatrixXd& V, const Eigen::MatrixX
 //   λ = opts.scaffold_weight · E_mesh / |S| (rest shape = the scaffold face as built), takes a
 //   Newton-type step on P ∪ S with `fixed` and the box eliminated (opts.method), and a line search
 //   that never leaves the flip-free set (start at min(1, 0.8·max_flip_free_step), Armijo
-//   backtracking on mesh + scaffold energy). Stops when Φ's relative decrease is at most
-//   opts.relative_tolerance, after opts.max_iterations, or when control expires.
+//   backtracking on mesh + scaffold energy). Stops when an exact Newton step lowers Φ by at most
+//   opts.relative_tolerance, relative (Hybrid's SLIM steps never stop it; a small decrease from
+//   a CG step is checked by an exact step first), after opts.max_iterations, or when control
+//   expires.
 //
 //   stats = pull_to_targets(V, F, UV, targets, strength, tolerance, opts, control)
 //       The same SCAF loop with every vertex free and Φ + w Σ_v |x_v - targets[v]|², w chosen each
@@ -323,8 +325,9 @@ struct SdProfile {
 struct SdOptions {  // the measurements behind the defaults that are ours: docs/defaults.md
   SdMethod method = SdMethod::Hybrid;           // fastest in wall time on the examples ([.sd_bench])
   int max_iterations = 1000;                    // SCAF iterations (each rebuilds the scaffold)
-  double relative_tolerance = 1e-4;             // stop when (Φ_old - Φ_new)/Φ_old is at most this; 0 = when
-                                                // a step lowers nothing (ours: the SCAF paper runs a fixed count)
+  double relative_tolerance = 1e-4;             // stop when an exact step's (Φ_old - Φ_new)/Φ_old is at most
+                                                // this; 0 = when a step lowers nothing (ours: the SCAF
+                                                // paper runs a fixed count)
   double scaffold_weight = 0.01;                // λ·|S| = weight · E_mesh (SCAF: 1/100)
   ScaffoldOptions scaffold{3.0, 15, std::numeric_limits<double>::infinity()};  // SCAF: no refinement
   double hybrid_switch = 1e-3;                  // Hybrid: Newton once a SLIM step lowers Φ by this or less (relative)

@@ -11,7 +11,8 @@
 //                                         over the layout's: targets that do not follow the
 //                                         layout (s near 0) would shrink it to a point.
 //                                         One constraint (or none): translation only.
-//                                         InputError for a constrained vertex outside UV or an
+//                                         InputError for a constrained vertex outside UV, a
+//                                         target or position not finite or beyond 1e100, or an
 //                                         option out of range.
 //   apply(T, UV)                          s R uv + t for every row; orientation-preserving, so an
 //                                         injective layout stays injective.
