@@ -330,6 +330,8 @@ sed 's#^f 2/2 3/3 6/6$#f 2/2 6/6 3/3#' "$DATA/grid_valid.obj" >"$TMP/turned.obj"
 expect 1 "^error: .*faces differ.*: face 2 \(vertices 1 5 2\) is reversed from the mesh's" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/turned.obj"
 sed 's#^f 2/2 3/3 6/6$#f 2/2 3/3 7/7#' "$DATA/grid_valid.obj" >"$TMP/rewired.obj"
 expect 1 "^error: .*faces differ.*: face 2 \(vertices 1 2 6\) is none of the mesh's" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/rewired.obj"
+sed 's#^f 2/2 3/3 6/6$#f 1/1 2/2 5/5#' "$DATA/grid_valid.obj" >"$TMP/twice.obj"
+expect 1 "^error: .*faces differ.*: face 2 \(vertices 0 1 4\) repeats face 0" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/twice.obj"
 { grep -v '^f ' "$DATA/grid_valid.obj"; grep '^f ' "$DATA/grid_valid.obj" | tac | awk '{print $1, $3, $4, $2}'; } >"$TMP/reordered.obj"
 expect 0 "^injective" -- "$CLI" check "$DATA/grid.obj" "$EX/no_constraints.txt" "$TMP/reordered.obj"
 
@@ -343,9 +345,11 @@ S_C=$EX/saddle.constraints
 # A signal after the solve, while the files are written (strace holds each rename back 1.5 s),
 # ends the program once they all are, as that signal: exit 143, every file whole, no temporary
 # file left. Skipped where strace cannot trace. (SIGTERM: a background job here ignores SIGINT.)
-if command -v strace >/dev/null 2>&1 && strace -o /dev/null true >/dev/null 2>&1; then
+renames='?rename,?renameat,?renameat2'  # whichever this architecture's glibc calls
+if command -v strace >/dev/null 2>&1 && command -v pgrep >/dev/null 2>&1 &&
+  strace -f -o /dev/null -e trace=$renames -e inject=$renames:delay_enter=1 true >/dev/null 2>&1; then
   rm -f "$TMP/w.obj" "$TMP/w.json" "$TMP"/.injective-param-*.tmp
-  strace -f -o /dev/null -e trace=rename -e inject=rename:delay_enter=1500000 \
+  strace -f -o /dev/null -e trace=$renames -e inject=$renames:delay_enter=1500000 \
     "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/w.obj" --report "$TMP/w.json" >/dev/null 2>"$TMP/w.err" &
   tracer=$!
   for _ in $(seq 200); do ls "$TMP"/.injective-param-*.tmp >/dev/null 2>&1 && break; sleep 0.05; done
@@ -357,7 +361,7 @@ if command -v strace >/dev/null 2>&1 && strace -o /dev/null true >/dev/null 2>&1
     ! ls "$TMP"/.injective-param-*.tmp >/dev/null 2>&1 && ok ||
     ko "SIGTERM while the files are written: exit $rc (want 143), files whole, no temporary left"
 else
-  skip "SIGTERM while the files are written (no strace that can trace here)"
+  skip "SIGTERM while the files are written (no strace here that can trace and delay renames, or no pgrep)"
 fi
 # "-" is standard output too, and --name=value is --name value; no file named "-" appears.
 (cd "$TMP" && "$CLI" solve "$S_OBJ" "$S_C" --output=- --time-limit=1e300 >"$TMP/dash.obj" 2>"$TMP/dash.err")
@@ -388,6 +392,7 @@ expect 1 "^error: cannot write .*File name too long" -- "$CLI" solve "$S_OBJ" "$
 # An option's value must be one: not another option, not empty.
 expect 1 "^error: option --time-limit expects a number within double's range, got '1e309'" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/e.obj" --time-limit 1e309
 expect 1 "^error: option -o needs a value, got the option '--quiet'" -- "$CLI" solve "$S_OBJ" "$S_C" -o --quiet
+expect 1 "^error: option -o needs a value, got the option '--time-limit=60'" -- "$CLI" solve "$S_OBJ" "$S_C" -o --time-limit=60
 expect 1 "^error: option --report needs a value, got an empty one" -- "$CLI" solve "$S_OBJ" "$S_C" -o "$TMP/e.obj" --report ''
 
 # A file that stdout is also redirected to is replaced, not appended to (only a descriptor's

@@ -152,10 +152,12 @@ Args parse_args(int argc, char** argv, int first, const std::vector<std::string>
         if (!attached && i + 1 >= argc) throw UsageError("option " + typed + " needs a value");
         if (args.values.count(a)) throw UsageError("option " + a + " is given twice");  // -o and --output alike
         const std::string value = attached ? *attached : argv[++i];
-        // "-o --quiet" is a forgotten value, not a file named --quiet; "" is no file at all.
-        const bool is_option = aliases.count(value) ||
-                               std::find(with_value.begin(), with_value.end(), value) != with_value.end() ||
-                               std::find(flags.begin(), flags.end(), value) != flags.end();
+        // "-o --quiet" (or "-o --time-limit=60") is a forgotten value, not a file named so; "" is
+        // no file at all.
+        const std::string name = value.rfind("--", 0) == 0 ? value.substr(0, value.find('=')) : value;
+        const bool is_option = aliases.count(name) ||
+                               std::find(with_value.begin(), with_value.end(), name) != with_value.end() ||
+                               std::find(flags.begin(), flags.end(), name) != flags.end();
         if (is_option) throw UsageError("option " + typed + " needs a value, got the option '" + value + "'");
         if (value.empty()) throw UsageError("option " + typed + " needs a value, got an empty one");
         args.values[a] = value;
@@ -346,32 +348,35 @@ std::atomic<bool> announce_stop{true};
 // when the files under way are written (files_written()), so that none is left half-made as a
 // temporary file beside its target.
 std::atomic<bool> writing_files{false};
+std::atomic<int> first_signal{0};       // the signal that asked for the stop
 std::atomic<int> quit_when_written{0};  // the signal to end the program with, once they are
 static_assert(std::atomic<bool>::is_always_lock_free && std::atomic<int>::is_always_lock_free,
               "a signal handler may only touch lock-free atomics");
 
-void restore_default_actions() {
+void reset_to_default(int signal) {  // async-signal-safe
   struct sigaction default_action {};
   default_action.sa_handler = SIG_DFL;
   sigemptyset(&default_action.sa_mask);
+  sigaction(signal, &default_action, nullptr);
+}
+
+void restore_default_actions() {
   for (std::size_t i = 0; i < kStopSignals.size(); ++i)
-    if (stop_signal_handled[i]) sigaction(kStopSignals[i], &default_action, nullptr);
+    if (stop_signal_handled[i]) reset_to_default(kStopSignals[i]);
 }
 
 extern "C" void request_stop(int signal) {
   const int saved_errno = errno;
   if (stop_requested.exchange(true)) {  // the second: its default action, once this handler returns
-    struct sigaction default_action {};
-    default_action.sa_handler = SIG_DFL;
-    sigemptyset(&default_action.sa_mask);
-    sigaction(signal, &default_action, nullptr);
+    reset_to_default(signal);
     raise(signal);
     errno = saved_errno;
     return;
   }
+  first_signal = signal;
   const bool writing = writing_files;
   if (writing) quit_when_written = signal;
-  restore_default_actions();  // sigaction is async-signal-safe
+  restore_default_actions();
   if (announce_stop) {
     static const char stopping[] =
         "\ninjective-param: stopping with the best layout so far (again to quit at once)\n";
@@ -382,6 +387,16 @@ extern "C" void request_stop(int signal) {
                                                      : write(STDERR_FILENO, stopping, sizeof stopping - 1);
   }
   errno = saved_errno;
+}
+
+// solve() has returned `result`: from now on a first signal quits once the files are written. So
+// does one that came too late to cut the solve short (during its final certificate), which the
+// message then does not name.
+void writing_begins(const ip::Result& result) {
+  writing_files = true;
+  int none = 0;
+  if (const int signal = first_signal; signal != 0 && result.message.find("stopped on request") == std::string::npos)
+    quit_when_written.compare_exchange_strong(none, signal);
 }
 
 // The files are written: signals take their default actions again (nothing is left to save),
@@ -487,7 +502,7 @@ int cmd_solve(int argc, char** argv) {
   options.stop_requested = &stop_requested;
   stop_on_interrupt(!args.has("--quiet"));
   const ip::Result result = ip::solve(mesh.V, mesh.F, constraints, options);
-  writing_files = true;
+  writing_begins(result);
   ip::write_obj(output, mesh.V, mesh.F, result.uv);
   if (!report.empty()) {
     // The reader's warnings too (polygons fan-triangulated: the report's faces are triangles).
@@ -507,9 +522,11 @@ int cmd_solve(int argc, char** argv) {
       moved = std::to_string(result.flips_after_move) + " flips after moving the constraints";
     summary << (result.success ? "success" : "FAILED") << ": " << with_file_faces(result.message, mesh) << "\n"
             << figures << moved << ", " << result.remesh_rounds << " remesh round(s)\n";
-    summary << "wrote " << output;
+    // "-" became /dev/stdout: said as what the user meant.
+    auto shown = [](const std::string& path) { return path == "/dev/stdout" ? std::string("standard output") : path; };
+    summary << "wrote " << shown(output);
     for (const auto& extra : {report, svg})
-      if (!extra.empty()) summary << ", " << extra;
+      if (!extra.empty()) summary << ", " << shown(extra);
     summary << "\n";
   }
   return result.success ? kExitSuccess : kExitNotCertified;
@@ -586,25 +603,32 @@ std::array<int, 3> canonical_face(int a, int b, int c) {
 }
 
 // Why RESULT's faces are not MESH's (empty when they are the same oriented triangles): the first
-// face of RESULT that MESH lacks, or the counts. A layout written by solve or tutte has them
-// all, in MESH's order; one written by another tool may list them in any order, from any corner.
+// face of RESULT that MESH lacks or that repeats an earlier one, or else the counts. A layout
+// written by solve or tutte has them all, in MESH's order; one written by another tool may list
+// them in any order, from any corner. Vertex ids 0-based, as everywhere in messages.
 std::string face_difference(const Eigen::MatrixXi& result, const Eigen::MatrixXi& mesh) {
-  std::vector<std::array<int, 3>> faces(mesh.rows()), listed(result.rows());
+  std::vector<std::array<int, 3>> faces(mesh.rows());
   for (Eigen::Index f = 0; f < mesh.rows(); ++f) faces[f] = canonical_face(mesh(f, 0), mesh(f, 1), mesh(f, 2));
   std::sort(faces.begin(), faces.end());
+  std::map<std::array<int, 3>, Eigen::Index> seen;
   for (Eigen::Index f = 0; f < result.rows(); ++f) {
-    listed[f] = canonical_face(result(f, 0), result(f, 1), result(f, 2));
-    if (std::binary_search(faces.begin(), faces.end(), listed[f])) continue;
-    const bool reversed =
-        std::binary_search(faces.begin(), faces.end(), canonical_face(result(f, 0), result(f, 2), result(f, 1)));
-    return "face " + std::to_string(f) + " (vertices " + std::to_string(result(f, 0)) + " " +
-           std::to_string(result(f, 1)) + " " + std::to_string(result(f, 2)) + ") is " +
-           (reversed ? "reversed from the mesh's" : "none of the mesh's");
+    const std::array<int, 3> face = canonical_face(result(f, 0), result(f, 1), result(f, 2));
+    auto named = [&] {
+      return "face " + std::to_string(f) + " (vertices " + std::to_string(result(f, 0)) + " " +
+             std::to_string(result(f, 1)) + " " + std::to_string(result(f, 2)) + ")";
+    };
+    if (!std::binary_search(faces.begin(), faces.end(), face)) {
+      const bool reversed =
+          std::binary_search(faces.begin(), faces.end(), canonical_face(result(f, 0), result(f, 2), result(f, 1)));
+      return named() + " is " + (reversed ? "reversed from the mesh's" : "none of the mesh's");
+    }
+    if (const auto [at, first] = seen.emplace(face, f); !first)
+      return named() + " repeats face " + std::to_string(at->second);
   }
-  if (result.rows() != mesh.rows())
-    return std::to_string(result.rows()) + " faces against the mesh's " + std::to_string(mesh.rows());
-  std::sort(listed.begin(), listed.end());
-  return listed == faces ? "" : "a face is listed twice";
+  // Every face of RESULT is one of MESH's, once: only fewer of them can differ.
+  return result.rows() == mesh.rows() ? ""
+                                      : std::to_string(result.rows()) + " faces against the mesh's " +
+                                            std::to_string(mesh.rows());
 }
 
 int cmd_check(int argc, char** argv) {
