@@ -53,7 +53,8 @@ const char* kMainHelp =
     "  check MESH CONSTRAINTS RESULT.obj      exact certificate of a layout\n"
     "\n"
     "Run 'injective-param <command> --help' (or 'injective-param help <command>') for a command's\n"
-    "options.\n"
+    "options. An option's value follows it or an '=' (--time-limit=60); an output named - is\n"
+    "standard output.\n"
     "Exit codes: 0 success, 1 bad input or usage (or out of memory, or an output that cannot be\n"
     "written, standard output included), 2 layout not certified, 3 internal error.\n"
     "'injective-param --version' prints the version.\n";
