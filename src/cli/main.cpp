@@ -684,7 +684,7 @@ int flushed(int code) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+static int run_cli(int argc, char** argv) {
   // A reader that goes away (`... --report /dev/stdout | head`) is a write error with a message.
   std::signal(SIGPIPE, SIG_IGN);
   // Likewise a file-size limit (ulimit -f): EFBIG and a message, not death by SIGXFSZ with a
@@ -730,4 +730,15 @@ int main(int argc, char** argv) {
     std::cerr << "error: internal: " << e.what() << "\n";
     return 3;
   }
+}
+
+// The process ends without its exit handlers once everything is written and flushed: OpenBLAS's
+// (libopenblas0-pthread) waits for its worker threads, which under an address-space limit
+// (ulimit -v of about 150 MB, or less per thread on many cores) spin forever retrying the
+// allocation of their buffers, so that a finished run never exited. Nothing of ours runs at exit.
+int main(int argc, char** argv) {
+  const int code = run_cli(argc, argv);
+  std::cout.flush();
+  std::fflush(nullptr);
+  std::_Exit(code);
 }
