@@ -159,6 +159,12 @@ kill -TERM $pid
 kill -CONT $pid
 wait $pid
 rc=$?
+# With job control on, wait also returns when it sees the job stopped (128 + SIGSTOP) before
+# the SIGCONT: then the job runs on, and the next wait has its end.
+while [ "$rc" -eq 147 ]; do
+  wait $pid
+  rc=$?
+done
 [ "$rc" -eq 130 ] || [ "$rc" -eq 143 ] && ok || ko "SIGINT then SIGTERM: exit $rc, expected 130 or 143 (ended by the second signal)"
 set +m
 # Started with SIGINT ignored (a script's background job, job control off), solve leaves it
@@ -383,6 +389,13 @@ ln -s target.obj "$TMP/to-target.obj"
 # A write that fails (file-size limit) leaves the old file, through a link too, and no temporary.
 printf 'old\n' >"$TMP/target.obj"
 expect 1 "^error: cannot write '.*to-target.obj': File too large" -- bash -c "ulimit -f 1; exec '$CLI' solve '$S_OBJ' '$S_C' -o '$TMP/to-target.obj' --quiet"
+# Under a small address-space limit (ulimit -v) the program ends, whatever it manages to do:
+# OpenBLAS's threads, failing to allocate, once held up its exit forever (100-150 MB here).
+for kb in 100000 150000 200000; do
+  (ulimit -v $kb; timeout -k 2 20 "$CLI" info "$S_OBJ" >/dev/null 2>&1)
+  rc=$?
+  [ "$rc" -ne 124 ] && [ "$rc" -ne 137 ] && ok || ko "info under ulimit -v $kb did not end within 20 s"
+done
 [ "$(cat "$TMP/target.obj")" = old ] && [ -L "$TMP/to-target.obj" ] && ! ls -a "$TMP" | grep -q '\.tmp$' && ok ||
   ko "a failed write through a link damaged its target or left a temporary file"
 # Names near NAME_MAX: 250 bytes are written; 256 are refused before the solve.
