@@ -1543,7 +1543,7 @@ MeshData read_mesh(const std::string& path, const ReadOptions& options) {
   return OffReader(path).read(text);
 }
 
-ConstraintMap read_constraints(const std::string& path, int num_vertices) {
+ConstraintMap read_constraints(const std::string& path, int num_vertices, std::map<int, int>* line_of) {
   const std::string text = read_file(path, FileKind::text);
   std::map<int, Constraint> by_vertex;
   std::map<std::pair<double, double>, Constraint> by_target;  // -0.0 and 0.0 are one target
@@ -1560,6 +1560,8 @@ ConstraintMap read_constraints(const std::string& path, int num_vertices) {
   }
   ConstraintMap constraints;
   for (const auto& [vertex, c] : by_vertex) constraints.emplace(vertex, c.target);
+  if (line_of)
+    for (const auto& [vertex, c] : by_vertex) (*line_of)[vertex] = c.line;
   return constraints;
 }
 

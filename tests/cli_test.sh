@@ -184,7 +184,12 @@ rc=$?
   ko "SIGTERM after an ignored SIGINT: exit $rc, expected 2 and the summary"
 expect 1 "^error: .*--threads must be 0 \(one per core\) to 256" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads -1
 expect 1 "^error: .*--threads expects an integer" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --threads 2.5
-expect 1 "^error: .*face 0.*clockwise" -- bash -c "printf '0 0 0\n1 0 1\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
+expect 1 "^error: .*face 0.*clockwise.*\(vertex 0 on line 1, vertex 1 on line 2, vertex 38 on line 4\)$" -- bash -c "printf '0 0 0\n1 0 1\n# a comment\n38 1 0\n' >'$TMP/cw.txt'; '$CLI' solve '$EX/saddle.obj' '$TMP/cw.txt' -o '$TMP/cw.obj'"
+# A constrained vertex of no face: its line is named, by solve and by check alike.
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 5 5\nf 1 2 3\n' >"$TMP/iso.obj"
+printf '# lone\n0 0 0\n\n3 1 1\n' >"$TMP/iso.txt"
+expect 1 "^error: .*iso.txt:4: vertex 3 is constrained but belongs to no face" -- "$CLI" solve "$TMP/iso.obj" "$TMP/iso.txt" -o "$TMP/iso_out.obj"
+expect 1 "^error: .*iso.txt:4: vertex 3 is constrained but belongs to no face" -- "$CLI" check "$TMP/iso.obj" "$TMP/iso.txt" "$TMP/iso.obj"
 # solve refuses targets too close for double precision, naming the file; check verifies them.
 printf '0 1 1\n38 1.0000000000000002 1\n' >"$TMP/ulp.txt"
 expect 1 "^error: .*ulp.txt: the 2 constraint targets span only 2.22e-16" -- "$CLI" solve "$EX/saddle.obj" "$TMP/ulp.txt" -o "$TMP/u.obj"

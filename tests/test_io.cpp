@@ -824,6 +824,10 @@ TEST_CASE("read_constraints reads vertex targets", "[io]") {
   CHECK(constraints.at(3) == Eigen::Vector2d(0.5, 0.25));
   CHECK(constraints.at(7) == Eigen::Vector2d(-1e-3, 1e25));
   CHECK(same_bits(constraints.at(0).y(), 0.30000000000000004));
+  // Each vertex's line, the first of a repeated one, for messages about it.
+  std::map<int, int> line_of;
+  CHECK(read_constraints(path, 10, &line_of) == constraints);
+  CHECK(line_of == std::map<int, int>{{0, 6}, {3, 3}, {7, 4}});
 
   CHECK(read_constraints(dir.file("empty.txt", ""), 10).empty());
   CHECK(read_constraints(dir.file("comments.txt", "# none\n\n   \n"), 10).empty());

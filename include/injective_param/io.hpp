@@ -22,7 +22,8 @@
 //                            lines skipped. Errors: bad syntax, index outside [0, n), non-finite
 //                            target or one beyond largest_coordinate (mesh.hpp), one vertex with
 //                            two different targets, two vertices with one target. A repeated
-//                            identical line is accepted; an empty file is valid.
+//                            identical line is accepted; an empty file is valid. With line_of,
+//                            also each constrained vertex's line (its first), for messages.
 //   write_obj(path, V, F, UV)    `v` lines in order, one `vt` per vertex (vt index = vertex
 //                            index), `f a/a b/b c/c`, every number printed as %.17g so that a
 //                            UV written and read back is bit-identical. Written as
@@ -56,6 +57,7 @@
 
 #include <injective_param/mesh.hpp>
 
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -78,7 +80,7 @@ struct ReadOptions {
 
 MeshData read_mesh(const std::string& path, const ReadOptions& options = {});
 
-ConstraintMap read_constraints(const std::string& path, int num_vertices);
+ConstraintMap read_constraints(const std::string& path, int num_vertices, std::map<int, int>* line_of = nullptr);
 
 void write_obj(const std::string& path, const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                const Eigen::MatrixX2d& UV);

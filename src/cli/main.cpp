@@ -19,6 +19,7 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <regex>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -231,15 +232,36 @@ ip::MeshData load_disk_mesh(const std::string& path) {
   return data;
 }
 
-// Reads CONSTRAINTS for `mesh` and refuses what solve() would refuse, naming the file.
+// Validation names constrained vertices ("vertex 3 is constrained but ...", "face 0 (vertices 0,
+// 1, 38): all three corners are constrained ..."), not the lines they come from: "PATH:LINE: "
+// before a message about one of them, their lines after one about several.
+std::string at_constraint_lines(const std::string& path, const std::string& message,
+                                const std::map<int, int>& line_of) {
+  std::vector<int> named;
+  static const std::regex one(R"(\bvertex (\d{1,9})\b)"), face(R"(\(vertices (\d{1,9}), (\d{1,9}), (\d{1,9})\))");
+  for (const std::regex& pattern : {one, face})
+    for (auto it = std::sregex_iterator(message.begin(), message.end(), pattern); it != std::sregex_iterator(); ++it)
+      for (std::size_t k = 1; k < it->size(); ++k)
+        if (const int v = std::stoi((*it)[k]); line_of.count(v) && std::find(named.begin(), named.end(), v) == named.end())
+          named.push_back(v);
+  if (named.size() == 1) return path + ":" + std::to_string(line_of.at(named[0])) + ": " + message;
+  std::string lines;
+  for (const int v : named)
+    lines += (lines.empty() ? "" : ", ") + std::string("vertex ") + std::to_string(v) + " on line " +
+             std::to_string(line_of.at(v));
+  return path + ": " + message + (lines.empty() ? "" : " (" + lines + ")");
+}
+
+// Reads CONSTRAINTS for `mesh` and refuses what solve() would refuse, naming the file and lines.
 // for_solve: also what only solve() refuses (validate_for_solve); check verifies any layout.
 ip::ConstraintMap load_constraints(const std::string& path, const ip::MeshData& mesh, bool for_solve) {
-  const ip::ConstraintMap constraints = ip::read_constraints(path, static_cast<int>(mesh.V.rows()));
+  std::map<int, int> line_of;
+  const ip::ConstraintMap constraints = ip::read_constraints(path, static_cast<int>(mesh.V.rows()), &line_of);
   try {
     ip::validate_constraints(mesh.F, static_cast<int>(mesh.V.rows()), constraints);
     if (for_solve) ip::validate_for_solve(mesh.V, mesh.F, constraints);
   } catch (const ip::InputError& e) {
-    throw ip::InputError(path + ": " + with_file_faces(e.what(), mesh));
+    throw ip::InputError(at_constraint_lines(path, with_file_faces(e.what(), mesh), line_of));
   }
   return constraints;
 }
