@@ -826,18 +826,15 @@ class OffReader {
     // Values after the corners are a colour (1, 3 or 4 numbers) or nothing. Integers that count
     // themselves, like `3 0 2 3`, are more likely a second face on the line than an RGBA.
     const long long extra = static_cast<long long>(tokens_.size()) - 1 - k;
-    const auto integer = [](std::string_view token) {
-      long long value = 0;
-      return parse_number(token, value) == ParseStatus::Ok;
-    };
-    const auto number = [](std::string_view token) {
-      double value = 0;
-      return parse_number(token, value) == ParseStatus::Ok;
+    // Whether every value after the corners reads as a T (long long: integers; double: numbers).
+    const auto all_read_as = [&](auto value) {
+      return std::all_of(tokens_.begin() + k + 1, tokens_.end(),
+                         [&](std::string_view token) { return parse_number(token, value) == ParseStatus::Ok; });
     };
     long long count = 0;
-    const bool another_face = extra >= 4 && std::all_of(tokens_.begin() + k + 1, tokens_.end(), integer) &&
-                              parse_number(tokens_[k + 1], count) == ParseStatus::Ok && count == extra - 1;
-    const bool colour = (extra == 1 || extra == 3 || extra == 4) && std::all_of(tokens_.begin() + k + 1, tokens_.end(), number);
+    const bool another_face = extra >= 4 && all_read_as(0LL) && parse_number(tokens_[k + 1], count) == ParseStatus::Ok &&
+                              count == extra - 1;
+    const bool colour = (extra == 1 || extra == 3 || extra == 4) && all_read_as(0.0);
     if (extra != 0 && (!colour || another_face) && long_face_lines_++ == 0)
       first_long_face_line_ = where.line, first_long_face_extra_ = extra;
   }
