@@ -769,18 +769,20 @@ def summarize(rows, info, previous=None):
                                      "met": None if large is None else large[0] < TARGET_LARGE_S}}
     corpus_dir = Path(info.get("corpus_dir", "."))
     measures = target_measures(corpus, corpus_dir)
-    regime_of = {r["case_id"]: r["regime"] for r in rows}   # path crossings mean nothing for a similarity
 
-    def hardest(case_id):
-        m = measures.get(case_id, {})
+    def crossings_apply(r):   # path crossings mean nothing for a similarity (path_crossings)
+        return r["regime"] != "similarity"
+
+    def hardest(r):
+        m = measures.get(r["case_id"], {})
         stretch = m.get("stretch")
         return {"hardest_pair": m.get("pair"), "stretch": None if stretch is None else round(stretch, 2),
-                "path_crossings": None if regime_of.get(case_id) == "similarity" else m.get("crossings")}
+                "path_crossings": m.get("crossings") if crossings_apply(r) else None}
     summary["failures"] = [{"case_id": r["case_id"], "set": r["set"], "regime": r["regime"], "making": r["making"],
                             "vertices": int(r["vertices"]), "constraints": int(r["constraints"]),
                             "kind": r["failure_kind"], "reason": r["failure_reason"],
                             "folded_constraints": [int(v) for v in str(r.get("folded_constraints") or "").split()],
-                            **hardest(r["case_id"])}
+                            **hardest(r)}
                            for r in rows if not r["success"]]
     def by_classes(rows_measured, key, upper_ends):
         value = {r["case_id"]: measures.get(r["case_id"], {}).get(key) for r in rows_measured}
@@ -791,8 +793,7 @@ def summarize(rows, info, previous=None):
             classes.append({"from": lo, "below": hi, **rate_block(sel)})
         return {"classes": classes, "unmeasured": sum(1 for v in value.values() if v is None)}
     summary["by_stretch"] = by_classes(corpus, "stretch", STRETCH_CLASSES)
-    summary["by_crossings"] = by_classes([r for r in corpus if r["regime"] != "similarity"], "crossings",
-                                         CROSSING_CLASSES)
+    summary["by_crossings"] = by_classes([r for r in corpus if crossings_apply(r)], "crossings", CROSSING_CLASSES)
     summary["disagreements"] = [{"case_id": r["case_id"], "reason": r["failure_reason"]}
                                 for r in rows if int(r["disagreement"] or 0)]
     summary["against_previous"] = against_previous(rows, previous) if previous else None
