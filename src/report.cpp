@@ -49,12 +49,22 @@ std::string stage_json(const StageStats& s) {
   return o.str();
 }
 
+const char* interruption_name(Interruption interruption) {
+  switch (interruption) {
+    case Interruption::time_limit: return "time_limit";
+    case Interruption::stop_request: return "stop_request";
+    case Interruption::none: break;
+  }
+  return "none";
+}
+
 }  // namespace
 
 std::string to_json(const Result& result) {
   std::ostringstream o;
   o << "{\n  \"success\": " << (result.success ? "true" : "false")
     << ",\n  \"message\": " << json_string(result.message)
+    << ",\n  \"interruption\": " << json_string(interruption_name(result.interruption))
     << ",\n  \"warnings\": [";
   for (size_t i = 0; i < result.warnings.size(); ++i) o << (i ? ", " : "") << json_string(result.warnings[i]);
   o << "]"

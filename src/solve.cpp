@@ -698,9 +698,11 @@ struct Pipeline {
     return std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 4);
   }
 
-  // What made the stages stop early (StageControl::expired()).
-  std::string why_stopped() const {
-    return control.is_stop_requested() ? "stopped on request" : "time limit reached";
+  // What made the stages stop early (StageControl::expired()), in the result and as its message
+  // begins.
+  std::string interrupted() {
+    result.interruption = control.is_stop_requested() ? Interruption::stop_request : Interruption::time_limit;
+    return result.interruption == Interruption::stop_request ? "stopped on request" : "time limit reached";
   }
 
   // `start`: when solve() was entered, so that Result::seconds covers the whole call.
@@ -743,7 +745,7 @@ struct Pipeline {
       return finish(layout, std::string("stopped, a stage could not go on: ") + e.what(), start);
     }
     if (flips > 0) {
-      std::string why = control.expired() ? why_stopped() : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
+      std::string why = control.expired() ? interrupted() : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
       return finish(UV, why, start, fewest);
     }
     // 7. (in optimize_and_compare) lowered the distortion with the constrained vertices fixed,
@@ -751,9 +753,9 @@ struct Pipeline {
     control.report("sd_optimizer", 1);
     std::string cut_short;
     if (step7.stopped_by_time)
-      cut_short = why_stopped() + (step7.iterations == 0 ? " before" : " during") + " distortion optimization";
+      cut_short = interrupted() + (step7.iterations == 0 ? " before" : " during") + " distortion optimization";
     else if (comparison_cut_short)
-      cut_short = why_stopped() + " while comparing other routes' layouts";
+      cut_short = interrupted() + " while comparing other routes' layouts";
     return finish(UV, cut_short, start);
   }
 };

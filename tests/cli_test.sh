@@ -144,7 +144,8 @@ for signal in INT TERM; do
   [ "$rc" -eq 2 ] && ok || ko "SIG$signal: exit $rc, expected 2 (stopped, not certified)"
   grep -q "stopping with the best layout so far" "$TMP/stopped.err" && ok || ko "SIG$signal: no notice on stderr"
   grep -q "^FAILED: stopped on request: " "$TMP/stopped.out" && ok || ko "SIG$signal: the summary does not say stopped on request"
-  grep -q '"message": "stopped on request' "$TMP/stopped.json" && ok || ko "SIG$signal: the report does not say stopped on request"
+  grep -q '"message": "stopped on request' "$TMP/stopped.json" && grep -q '"interruption": "stop_request"' "$TMP/stopped.json" &&
+    ok || ko "SIG$signal: the report does not say stopped on request"
   expect 2 "^NOT injective" -- "$CLI" check "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" "$TMP/stopped.obj"
 done
 # A second signal, of either kind, ends the program at once, whichever of solve()'s threads each

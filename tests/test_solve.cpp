@@ -235,6 +235,8 @@ TEST_CASE("solve: an impossible link is tried with every pull strength and step 
   options.progress = nullptr;
   INFO(result.message);
   REQUIRE_FALSE(result.success);
+  CHECK(result.interruption == Interruption::none);  // every attempt ran to its end
+  CHECK_THAT(result.message, Catch::StartsWith("flips remain after "));
   const std::vector<int> left_by_attempt = left_by_attempt_of(result);
   REQUIRE(left_by_attempt.size() == 5);
   // Progress counts the attempts as the stages show them, and announced that many from the start.
@@ -805,6 +807,7 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
     CHECK(after < 1.0);
     CHECK(last_attempt < most_attempts);  // it did not go on to the last attempt
     CHECK(!result.success);
+    CHECK(result.interruption == Interruption::stop_request);
     CHECK_THAT(result.message, Catch::StartsWith("stopped on request: "));
     CHECK_THAT(result.message, Catch::Contains("flipped or degenerate"));
     REQUIRE(result.uv.rows() == e.data.V.rows());
@@ -814,12 +817,26 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
     CHECK(result.certificate.flipped == c.flipped);
   }
 
+  SECTION("never requested, but a time limit: the best layout so far, the limit named") {
+    int last_attempt = 0, most_attempts = 0;
+    Options options;
+    options.time_limit_s = 0.1;
+    options.progress = [&](const Progress& p) { last_attempt = p.attempt, most_attempts = p.attempts; };
+    const Result result = solve(e.data.V, e.data.F, mirrored, options);
+    REQUIRE(last_attempt < most_attempts);  // the limit came before the last attempt
+    CHECK(!result.success);
+    CHECK(result.interruption == Interruption::time_limit);
+    CHECK_THAT(result.message, Catch::StartsWith("time limit reached: "));
+    CHECK(result.uv.allFinite());
+  }
+
   SECTION("requested before the call: the initial layout, and no attempt") {
     const std::atomic<bool> stop{true};
     Options options;
     options.stop_requested = &stop;
     const Result result = solve(e.data.V, e.data.F, mirrored, options);
     CHECK(!result.success);
+    CHECK(result.interruption == Interruption::stop_request);
     CHECK_THAT(result.message, Catch::StartsWith("stopped on request"));
     REQUIRE(!result.stages.empty());
     CHECK(result.stages.front().stage == "init");
@@ -840,6 +857,7 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
     require_certified(b, swapped, watched);
     CHECK(watched.uv == plain.uv);
     CHECK(watched.message == plain.message);
+    CHECK(watched.interruption == Interruption::none);
   }
 
   SECTION("requested while a success is compared with other routes': certified, the stop named") {
@@ -856,6 +874,7 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
     const Result result = solve(e.data.V, e.data.F, scattered, options);
     REQUIRE(compared);
     require_certified(e, scattered, result);
+    CHECK(result.interruption == Interruption::stop_request);
     CHECK_THAT(result.message, Catch::StartsWith("stopped on request while comparing other routes' layouts; certified"));
   }
 
@@ -870,6 +889,7 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
     };
     const Result result = solve(b.data.V, b.data.F, swapped, options);
     require_certified(b, swapped, result);
+    CHECK(result.interruption == Interruption::stop_request);
     CHECK_THAT(result.message, Catch::StartsWith("stopped on request before distortion optimization; certified") ||
                                    Catch::StartsWith("stopped on request during distortion optimization; certified"));
   }

@@ -120,12 +120,21 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
   const std::atomic<bool>* stop_requested = nullptr;  // optional: once it reads true (set from any
                     // thread or a signal handler), the solve stops as at time_limit_s (once the
                     // step under way ends) and returns the best layout so far, certified or not,
-                    // its message saying "stopped on request"; it must outlive the call
+                    // Result::interruption saying stop_request; it must outlive the call
+};
+
+// What ended a solve before it had done all it would have done: its attempts at the targets, the
+// comparison of Options::compare_routes_above, or step 7.
+enum class Interruption {
+  none,          // nothing: it ran to its end (a success, or every attempt failed)
+  time_limit,    // Options::time_limit_s
+  stop_request,  // Options::stop_requested (it wins when both have come)
 };
 
 struct Result {
   bool success = false;        // certified: injective and every constraint met
   std::string message;         // what happened, or what is left when success is false
+  Interruption interruption = Interruption::none;  // also named at the start of the message
   std::vector<std::string> warnings;  // about the input, e.g. vertices of no face (set to (0, 0))
   Eigen::MatrixX2d uv;         // the best layout found, n×2 (also on failure)
   Certificate certificate;     // verify() of uv

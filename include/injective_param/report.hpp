@@ -1,6 +1,7 @@
 // injective_param/report.hpp — what solve() produced, for people and programs.
 //
-//   to_json(result)      the JSON report: success, message, warnings, certificate, energies, per-stage
+//   to_json(result)      the JSON report: success, message, interruption ("none", "time_limit",
+//                        "stop_request"), warnings, certificate, energies, per-stage
 //                        statistics (time, iterations, flips before/after, energy history).
 //   write_svg(path, F, UV, constraints, opts)   a picture of the layout: faces, boundary,
 //                        constrained vertices and their targets (joined by a line when they

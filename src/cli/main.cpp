@@ -418,7 +418,7 @@ extern "C" void request_stop(int signal) {
 void writing_begins(const ip::Result& result) {
   writing_files = true;
   int none = 0;
-  if (const int signal = first_signal; signal != 0 && result.message.find("stopped on request") == std::string::npos)
+  if (const int signal = first_signal; signal != 0 && result.interruption != ip::Interruption::stop_request)
     quit_when_written.compare_exchange_strong(none, signal);
 }
 
