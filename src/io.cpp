@@ -1526,16 +1526,23 @@ void write_text_file(const std::string& path, const std::string& content) {
 // ---------------------------------------------------------------------------------------------
 // Public interface
 
+std::string mesh_format(const std::string& path) {
+  const std::string extension = lowercase(std::filesystem::path(path).extension().string());
+  return extension == ".obj" || extension == ".off" || extension == ".ply" ? extension.substr(1) : "";
+}
+
 MeshData read_mesh(const std::string& path, const ReadOptions& options) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) fail("cannot open '" + path + "'", "is a directory");
-  const std::string extension = lowercase(std::filesystem::path(path).extension().string());
-  if (extension != ".obj" && extension != ".off" && extension != ".ply")
+  const std::string format = mesh_format(path);
+  if (format.empty()) {
+    const std::string extension = std::filesystem::path(path).extension().string();
     fail(path, "unsupported mesh format " + in_quotes(extension.empty() ? "(no extension)" : extension) +
                    " (supported: .obj, .off, .ply)");
-  const std::string text = read_file(path, extension == ".ply" ? FileKind::ply : FileKind::text);
-  if (extension == ".obj") return ObjReader(path, options).read(text);
-  if (extension == ".ply") return PlyReader(path, options).read(text);
+  }
+  const std::string text = read_file(path, format == "ply" ? FileKind::ply : FileKind::text);
+  if (format == "obj") return ObjReader(path, options).read(text);
+  if (format == "ply") return PlyReader(path, options).read(text);
   if (options.read_uv) fail(path + " has no texture coordinates", "OFF files store none");
   return OffReader(path).read(text);
 }

@@ -570,6 +570,16 @@ TEST_CASE("mesh files that cannot be read", "[io]") {
   }
 }
 
+TEST_CASE("mesh_format names the reader a path goes to, by its extension in any case", "[io]") {
+  CHECK(mesh_format("a/b.obj") == "obj");
+  CHECK(mesh_format("B.OFF") == "off");
+  CHECK(mesh_format("scan.Ply") == "ply");
+  CHECK(mesh_format("mesh.stl") == "");
+  CHECK(mesh_format("mesh") == "");
+  CHECK(mesh_format("meshes.obj/mesh") == "");  // a directory's extension is not the file's
+  CHECK(mesh_format(".obj") == "");             // a hidden file named obj, no extension
+}
+
 TEST_CASE("OBJ parse errors name the line", "[io]") {
   TempDir dir;
   const auto obj = [&](const std::string& body) { return dir.file("bad.obj", body); };

@@ -13,6 +13,8 @@
 //                            OFF: [ST][C][N]OFF, ASCII. PLY: ascii, binary little/big endian, any
 //                            scalar type for x y z (ASCII numbers are taken as written, binary
 //                            float is widened exactly), face list vertex_indices / vertex_index.
+//   mesh_format(path)        the format read_mesh reads `path` as, by its extension: "obj", "off",
+//                            "ply", or "" for none of them.
 //   opts.read_uv             OBJ: the vt of each vertex's face corners (or vt i for vertex i when
 //                            faces cite no vt and the counts match); a vertex given two different
 //                            UV values is a seam -> error, a face vertex without vt -> error,
@@ -79,6 +81,8 @@ struct ReadOptions {
 };
 
 MeshData read_mesh(const std::string& path, const ReadOptions& options = {});
+
+std::string mesh_format(const std::string& path);
 
 ConstraintMap read_constraints(const std::string& path, int num_vertices, std::map<int, int>* line_of = nullptr);
 

@@ -330,12 +330,10 @@ std::string output_path(const std::string& given) { return given == "-" ? "/dev/
 // -o writes OBJ whatever the name says: a name that promises another format the tool reads
 // (OFF, PLY) would give a file that readers of that format reject, or misread.
 void require_obj_name(const std::string& output) {
-  std::string extension = fs::path(output).extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  if (extension == ".off" || extension == ".ply")
+  const std::string format = ip::mesh_format(output);
+  if (!format.empty() && format != "obj")
     throw UsageError("-o writes an OBJ file (positions and vt texture coordinates), but '" + output +
-                     "' is named as " + extension.substr(1) + "; name it .obj");
+                     "' is named as " + format + "; name it .obj");
 }
 
 // Before any work: an output must not replace an input (the user did not ask for that) or
