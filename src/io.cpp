@@ -1287,7 +1287,7 @@ void check_writable(const std::string& path, const Eigen::MatrixXd& V, const Eig
   }
 }
 
-std::string obj_text(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV) {
+std::string unchecked_obj_text(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV) {
   std::string out;
   out.reserve(static_cast<size_t>(V.rows()) * 110 + static_cast<size_t>(F.rows()) * 40);
   for (Eigen::Index i = 0; i < V.rows(); ++i) {
@@ -1477,50 +1477,118 @@ void write_in_place(const std::string& path, const std::string& content, int ext
 // descriptors (/dev/stdout, /dev/fd/3) is written through it, where it stands: opened anew it
 // would be truncated under the shell's `>>`, or be another file than the descriptor's. A FIFO or
 // a character device (/dev/null) is written in place: a rename would replace it.
+// Several files are written in three passes, so that one that cannot be written (a full disk)
+// leaves the regular files as they were: every temporary, then every descriptor, FIFO or device,
+// then the renames and in-place rewrites.
+namespace {
+
+class FileBatch {
+ public:
+  ~FileBatch() {
+    std::error_code ignored;
+    for (const Pending& file : files_)
+      if (!file.temporary.empty()) std::filesystem::remove(file.temporary, ignored);
+  }
+
+  // The first pass, one file at a time; commit() makes the other two.
+  void add(const std::string& path, const std::string& content) { stage(TextFile{path, content}); }
+  void commit() {
+    for (Pending& file : files_)
+      if (file.stream) write_stream(file);
+    for (Pending& file : files_)
+      if (!file.stream) land(file);
+  }
+
+ private:
+  struct TextFile {
+    const std::string& path;
+    const std::string& content;
+  };
+  struct Pending {
+    explicit Pending(TextFile f) : file(f) {}
+    TextFile file;
+    bool stream = false;       // a descriptor, FIFO or device: written in the second pass
+    std::string temporary;     // renamed over `target` in the third pass ("" once renamed)
+    std::filesystem::path target;
+    bool rewritable = false;   // refused a temporary or its rename: rewrite in place instead
+    bool in_place = false;     // no temporary could be made: rewritten in place in the third pass
+  };
+
+  static std::string cannot_write(const TextFile& file) { return "cannot write '" + file.path + "'"; }
+  static bool refused(int error) { return error == EACCES || error == EPERM; }
+
+  void stage(const TextFile& file) {
+    Pending& pending = files_.emplace_back(file);
+    const std::string& path = file.path;
+    if (const int fd = descriptor_alias(path); fd >= 0) {
+      if (const std::string problem = descriptor_problem(fd); !problem.empty()) fail(cannot_write(file), problem);
+      pending.stream = true;
+      return;
+    }
+    struct stat st {};
+    const bool exists = ::stat(path.c_str(), &st) == 0;  // of what the links lead to
+    if (exists && S_ISDIR(st.st_mode)) fail(cannot_write(file), "it is a directory");
+    if (exists && !S_ISREG(st.st_mode)) {
+      if (!S_ISCHR(st.st_mode) && !S_ISFIFO(st.st_mode))
+        fail(cannot_write(file), "it is neither a regular file, a character device nor a FIFO");
+      pending.stream = true;
+      return;
+    }
+    pending.target = written_path(path);
+    pending.rewritable = exists && ::access(path.c_str(), W_OK) == 0;
+    const std::string temporary = temporary_name_in(pending.target.parent_path());
+    const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0) {
+      const int error = errno;
+      if (!(pending.rewritable && refused(error))) fail(cannot_write(file), std::strerror(error));
+      pending.in_place = true;
+      return;
+    }
+    pending.temporary = temporary;
+    if (exists) {  // the new file takes the old one's mode (not set-id bits) and, for root, owner
+      if (::geteuid() == 0) [[maybe_unused]] const int ignored = ::fchown(fd, st.st_uid, st.st_gid);
+      ::fchmod(fd, st.st_mode & 0777);
+    }
+    if (const int error = write_and_close(fd, file.content)) fail(cannot_write(file), std::strerror(error));
+  }
+
+  static void write_stream(const Pending& pending) {
+    const TextFile& file = pending.file;
+    if (const int fd = descriptor_alias(file.path); fd >= 0) {
+      if (const int error = write_all(fd, file.content)) fail(cannot_write(file), std::strerror(error));
+    } else {
+      write_in_place(file.path, file.content, 0);
+    }
+  }
+
+  static void land(Pending& pending) {
+    const TextFile& file = pending.file;
+    if (pending.in_place) return write_in_place(file.path, file.content, O_TRUNC);
+    std::error_code ec;
+    std::filesystem::rename(pending.temporary, pending.target, ec);
+    if (!ec) {
+      pending.temporary.clear();
+      return;
+    }
+    if (!(pending.rewritable && refused(ec.value()))) fail(cannot_write(file), ec.message());
+    write_in_place(file.path, file.content, O_TRUNC);
+  }
+
+  std::vector<Pending> files_;
+};
+
+}  // namespace
+
+void write_text_files(const std::vector<std::pair<std::string, std::string>>& files) {
+  FileBatch batch;
+  for (const auto& [path, content] : files) batch.add(path, content);
+  batch.commit();
+}
+
 void write_text_file(const std::string& path, const std::string& content) {
-  namespace fs = std::filesystem;
-  const std::string cannot_write = "cannot write '" + path + "'";
-  if (const int fd = descriptor_alias(path); fd >= 0) {
-    if (const std::string problem = descriptor_problem(fd); !problem.empty()) fail(cannot_write, problem);
-    if (const int error = write_all(fd, content)) fail(cannot_write, std::strerror(error));
-    return;
-  }
-  struct stat st {};
-  const bool exists = ::stat(path.c_str(), &st) == 0;  // of what the links lead to
-  if (exists && S_ISDIR(st.st_mode)) fail(cannot_write, "it is a directory");
-  if (exists && !S_ISREG(st.st_mode)) {
-    if (!S_ISCHR(st.st_mode) && !S_ISFIFO(st.st_mode))
-      fail(cannot_write, "it is neither a regular file, a character device nor a FIFO");
-    write_in_place(path, content, 0);
-    return;
-  }
-  const fs::path target = written_path(path);
-  const bool rewritable = exists && ::access(path.c_str(), W_OK) == 0;
-  auto refused = [](int error) { return error == EACCES || error == EPERM; };
-  const std::string temporary = temporary_name_in(target.parent_path());
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-  if (fd < 0) {
-    const int error = errno;
-    if (rewritable && refused(error)) return write_in_place(path, content, O_TRUNC);
-    fail(cannot_write, std::strerror(error));
-  }
-  if (exists) {  // the new file takes the old one's mode (not set-id bits) and, for root, owner
-    if (::geteuid() == 0) [[maybe_unused]] const int ignored = ::fchown(fd, st.st_uid, st.st_gid);
-    ::fchmod(fd, st.st_mode & 0777);
-  }
-  const int error = write_and_close(fd, content);
-  std::error_code ignored;
-  if (error != 0) {
-    fs::remove(temporary, ignored);
-    fail(cannot_write, std::strerror(error));
-  }
-  std::error_code ec;
-  fs::rename(temporary, target, ec);
-  if (ec) {
-    fs::remove(temporary, ignored);
-    if (rewritable && refused(ec.value())) return write_in_place(path, content, O_TRUNC);
-    fail(cannot_write, ec.message());
-  }
+  FileBatch batch;
+  batch.add(path, content);
+  batch.commit();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1569,10 +1637,15 @@ ConstraintMap read_constraints(const std::string& path, int num_vertices, std::m
   return constraints;
 }
 
+std::string obj_text(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,
+                     const std::string& path) {
+  check_writable(path, V, F, UV);
+  return unchecked_obj_text(V, F, UV);
+}
+
 void write_obj(const std::string& path, const Eigen::MatrixXd& V, const Eigen::MatrixXi& F,
                const Eigen::MatrixX2d& UV) {
-  check_writable(path, V, F, UV);
-  write_text_file(path, obj_text(V, F, UV));
+  write_text_file(path, obj_text(V, F, UV, path));
 }
 
 }  // namespace injective_param

@@ -83,8 +83,8 @@ std::string to_json(const Result& result) {
   return o.str();
 }
 
-void write_svg(const std::string& path, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,
-               const ConstraintMap& constraints, const SvgOptions& options) {
+std::string svg_text(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV, const ConstraintMap& constraints,
+                     const SvgOptions& options) {
   // Frame the faces and the targets, with a margin; SVG's y axis points down.
   Eigen::RowVector2d lo = Eigen::RowVector2d::Constant(INFINITY), hi = -lo;
   for (Eigen::Index f = 0; f < F.rows(); ++f)
@@ -142,7 +142,7 @@ void write_svg(const std::string& path, const Eigen::MatrixXi& F, const Eigen::M
     << (certificate.injective ? "injective" : "NOT injective") << ": " << certificate.flipped << " flipped, "
     << certificate.degenerate << " degenerate, " << certificate.boundary_intersections
     << " boundary intersections</text>\n</svg>\n";
-  write_text_file(path, o.str());
+  return o.str();
 }
 
 }  // namespace injective_param

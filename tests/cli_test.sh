@@ -204,6 +204,14 @@ expect 2 "^NOT injective: [1-9][0-9]* flipped.*max constraint residual 0 " -- "$
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
 # -o writes OBJ: a name promising OFF or PLY is refused before any work, and no file appears.
+# An output that cannot be written when the files are (a full disk; here /dev/full) leaves the
+# others' old files as they were, and creates none.
+if [ -e /dev/full ]; then
+  echo "old" >"$TMP/kept.obj"
+  rm -f "$TMP/kept.svg"
+  expect 1 "^error: cannot write '/dev/full': No space left on device" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/kept.obj" --report /dev/full --svg "$TMP/kept.svg"
+  [ "$(cat "$TMP/kept.obj")" = "old" ] && [ ! -e "$TMP/kept.svg" ] && ok || ko "an output that could not be written left another replaced or created"
+fi
 expect 1 "^error: -o writes an OBJ file .*'$TMP/a.OFF' is named as off; name it .obj" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.OFF"
 expect 1 "^error: -o writes an OBJ file .*named as ply" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/a.ply"
 if [ ! -e "$TMP/a.OFF" ] && [ ! -e "$TMP/a.ply" ]; then ok; else ko "a refused -o name was written"; fi

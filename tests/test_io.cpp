@@ -16,6 +16,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -529,6 +530,33 @@ TEST_CASE("write_text_file keeps a symbolic link a link, to the new content; wri
   fs::create_symlink("loop-a", dir.name("loop-b"));
   REQUIRE_THROWS_WITH(written_path(dir.name("loop-a")), Contains("Too many levels of symbolic links"));
   REQUIRE_THROWS_WITH(write_text_file(dir.name(std::string(NAME_MAX + 1, 'n')), "x"), Contains("File name too long"));
+}
+
+TEST_CASE("write_text_files replaces no file when one of them cannot be written", "[io]") {
+  TempDir dir;
+  const std::string a = dir.file("a.txt", "old a\n"), b = dir.file("b.txt", "old b\n");
+  const std::string fresh = dir.name("fresh.txt");
+  const auto content = [](const std::string& path) {
+    std::ifstream in(path);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  // /dev/full takes no byte (ENOSPC), as a full disk would: written before any file is replaced.
+  if (fs::exists("/dev/full")) {
+    REQUIRE_THROWS_WITH(write_text_files({{a, "new a\n"}, {"/dev/full", "x"}, {fresh, "new\n"}, {b, "new b\n"}}),
+                        Contains("cannot write '/dev/full'") && Contains("No space left on device"));
+    CHECK(content(a) == "old a\n");
+    CHECK(content(b) == "old b\n");
+    CHECK(!fs::exists(fresh));
+  }
+  // A name that cannot be written, after one that can: found before anything is replaced either.
+  REQUIRE_THROWS_WITH(write_text_files({{a, "new a\n"}, {dir.name("no/such/dir/c.txt"), "c"}}),
+                      Contains("no/such/dir/c.txt") && Contains("No such file or directory"));
+  CHECK(content(a) == "old a\n");
+  CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 2);  // no temporary left
+  write_text_files({{a, "new a\n"}, {fresh, "new\n"}, {"/dev/null", "gone"}});
+  CHECK(content(a) == "new a\n");
+  CHECK(content(fresh) == "new\n");
+  CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 3);
 }
 
 TEST_CASE("readers stop at binary data in text files and at a non-PLY start", "[io]") {

@@ -41,6 +41,14 @@
 //                            through that descriptor where it stands (`>>` appends). A FIFO or a
 //                            character device (/dev/null): in place. A FIFO with no reader, a
 //                            directory, a block device or a closed descriptor is an InputError.
+//   write_text_files({{path, text}, ...})   several files as write_text_file writes each, all or
+//                            none where it can: every regular file's temporary is written first,
+//                            then every descriptor, FIFO or device, and only then are the
+//                            temporaries renamed over their files, so that one output that cannot
+//                            be written (a full disk, /dev/full) leaves the regular files as they
+//                            were (a rename or in-place rewrite refused in the last pass can still
+//                            leave the ones before it replaced).
+//   text = obj_text(V, F, UV, path)   what write_obj writes to `path` (named in its errors).
 //   written_path(path)       the regular file write_text_file(path) replaces or creates: `path`
 //                            made absolute, its symbolic links followed (a dangling link's target
 //                            too). InputError when that cannot be worked out: a loop of links, a
@@ -62,6 +70,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace injective_param {
@@ -90,6 +99,11 @@ void write_obj(const std::string& path, const Eigen::MatrixXd& V, const Eigen::M
                const Eigen::MatrixX2d& UV);
 
 void write_text_file(const std::string& path, const std::string& text);
+
+void write_text_files(const std::vector<std::pair<std::string, std::string>>& files);
+
+std::string obj_text(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,
+                     const std::string& path);
 
 std::string written_path(const std::string& path);
 

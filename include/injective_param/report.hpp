@@ -3,12 +3,11 @@
 //   to_json(result)      the JSON report: success, message, interruption ("none", "time_limit",
 //                        "stop_request"), warnings, certificate, energies, per-stage
 //                        statistics (time, iterations, flips before/after, energy history).
-//   write_svg(path, F, UV, constraints, opts)   a picture of the layout: faces, boundary,
+//   svg_text(F, UV, constraints, opts)   a picture of the layout: faces, boundary,
 //                        constrained vertices and their targets (joined by a line when they
 //                        differ), faces filled red where their floating-point signed area
 //                        is <= 0 (the caption gives the exact certificate's counts).
-// write_svg throws InputError when the file cannot be written (write the JSON with io.hpp's
-// write_text_file).
+// Write either with io.hpp's write_text_file (or write_text_files, with the OBJ's obj_text).
 #pragma once
 
 #include <injective_param/injective_param.hpp>
@@ -25,7 +24,7 @@ struct SvgOptions {
                            // denser than pixels; the file keeps its size, a polygon per face)
 };
 
-void write_svg(const std::string& path, const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV,
-               const ConstraintMap& constraints, const SvgOptions& options = {});
+std::string svg_text(const Eigen::MatrixXi& F, const Eigen::MatrixX2d& UV, const ConstraintMap& constraints,
+                     const SvgOptions& options = {});
 
 }  // namespace injective_param

@@ -524,14 +524,17 @@ int cmd_solve(int argc, char** argv) {
   stop_on_interrupt(!args.has("--quiet"));
   const ip::Result result = ip::solve(mesh.V, mesh.F, constraints, options);
   writing_begins(result);
-  ip::write_obj(output, mesh.V, mesh.F, result.uv);
+  // All made before any is written: one that fails leaves the others' old files in place.
+  std::vector<std::pair<std::string, std::string>> files;
+  files.emplace_back(output, ip::obj_text(mesh.V, mesh.F, result.uv, output));
   if (!report.empty()) {
     // The reader's warnings too (polygons fan-triangulated: the report's faces are triangles).
     ip::Result reported = result;
     reported.warnings.insert(reported.warnings.begin(), mesh.warnings.begin(), mesh.warnings.end());
-    ip::write_text_file(report, ip::to_json(reported));
+    files.emplace_back(report, ip::to_json(reported));
   }
-  if (!svg.empty()) ip::write_svg(svg, mesh.F, result.uv, constraints);
+  if (!svg.empty()) files.emplace_back(svg, ip::svg_text(mesh.F, result.uv, constraints));
+  ip::write_text_files(files);
   files_written();
   if (!args.has("--quiet")) {
     std::ostream& summary = summary_to_stderr(outputs) ? std::cerr : std::cout;
