@@ -1510,7 +1510,8 @@ class FileBatch {
     bool stream = false;       // a descriptor, FIFO or device: written in the second pass
     std::string temporary;     // renamed over `target` in the third pass ("" once renamed)
     std::filesystem::path target;
-    bool rewritable = false;   // refused a temporary or its rename: rewrite in place instead
+    bool rewritable = false;   // an existing writable file: rewritten in place where its
+                               // directory refuses the temporary or the rename
     bool in_place = false;     // no temporary could be made: rewritten in place in the third pass
   };
 
