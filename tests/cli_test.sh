@@ -148,6 +148,10 @@ for signal in INT TERM; do
     ok || ko "SIG$signal: the report does not say stopped on request"
   expect 2 "^NOT injective" -- "$CLI" check "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" "$TMP/stopped.obj"
 done
+# --time-limit cuts the same solve short, and the report says which of the two did.
+expect 2 "^FAILED: time limit reached: " -- "$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" \
+  -o "$TMP/limited.obj" --report "$TMP/limited.json" --time-limit 0.5
+grep -q '"interruption": "time_limit"' "$TMP/limited.json" && ok || ko "the report does not name the time limit"
 # A second signal, of either kind, ends the program at once, whichever of solve()'s threads each
 # lands on: both are sent while the process is stopped, so that the stop cannot finish between
 # them (the default action ends it: 128 + 2 or 128 + 15, whichever was taken second).
