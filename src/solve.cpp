@@ -99,8 +99,6 @@ struct Pipeline {
   bool comparison_cut_short = false;  // the deadline or a stop request ended optimize_and_compare's
                                       // comparison before its last attempt was taken, or in one
   bool progress_threw = false;     // Options::progress threw: its exception is the caller's
-  std::atomic<Interruption> interruption{Interruption::none};  // StageControl::interruption, for
-                                   // the pipeline's control and its workers' copies
 
   void record(StageStats stats) {
     result.stages.push_back(std::move(stats));
@@ -700,10 +698,10 @@ struct Pipeline {
     return std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, 4);
   }
 
-  // What made the stages stop early (the first that StageControl::expired() saw), in the result
-  // and as its message begins.
+  // What made the stages stop early (StageControl::expired()), in the result and as its message
+  // begins.
   std::string interrupted() {
-    result.interruption = interruption;
+    result.interruption = control.is_stop_requested() ? Interruption::stop_request : Interruption::time_limit;
     return result.interruption == Interruption::stop_request ? "stopped on request" : "time limit reached";
   }
 
@@ -824,7 +822,6 @@ Result solve(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, const Constrain
     pipeline.control.deadline = entered + std::chrono::duration_cast<StageControl::Clock::duration>(
                                           std::chrono::duration<double>(options.time_limit_s));
   pipeline.control.stop_requested = options.stop_requested;
-  pipeline.control.interruption = &pipeline.interruption;
   if (options.progress)
     pipeline.control.progress = [&options, &pipeline, attempts = pipeline.most_attempts()](const std::string& stage,
                                                                                           double fraction) {

@@ -591,37 +591,6 @@ TEST_CASE("expires_within: work that would end past the deadline", "[sd_optimize
   CHECK(control.expires_within(0));
 }
 
-TEST_CASE("StageControl::interruption keeps the first cause seen: the deadline or a stop request", "[sd_optimizer]") {
-  std::atomic<bool> stop{false}, cancelled{false};
-  std::atomic<Interruption> cause{Interruption::none};
-  StageControl control;
-  control.stop_requested = &stop;
-  control.cancelled = &cancelled;
-  control.interruption = &cause;
-  control.deadline = StageControl::Clock::now() + std::chrono::seconds(100);
-  CHECK(!control.expired());
-  CHECK(cause == Interruption::none);
-  cancelled = true;  // a dropped attempt's stop is neither
-  CHECK(control.expired());
-  CHECK(cause == Interruption::none);
-  cancelled = false;
-  CHECK(control.expires_within(200));  // the deadline would come first
-  CHECK(cause == Interruption::time_limit);
-  stop = true;  // a request after it does not rename the cause, in a copy either
-  const StageControl copy = control;
-  CHECK(copy.expired());
-  CHECK(cause == Interruption::time_limit);
-
-  std::atomic<Interruption> other{Interruption::none};
-  control.interruption = &other;
-  control.deadline = StageControl::Clock::now() - std::chrono::seconds(1);  // both have come
-  CHECK(control.expired());
-  CHECK(other == Interruption::stop_request);  // read first, the request is named
-  stop = false;
-  CHECK(control.expired());
-  CHECK(other == Interruption::stop_request);
-}
-
 TEST_CASE("a control cancelled from another thread stops the run as a deadline does", "[sd_optimizer]") {
   std::atomic<bool> cancelled{false};
   StageControl control;

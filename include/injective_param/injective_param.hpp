@@ -123,11 +123,18 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
                     // Result::interruption saying stop_request; it must outlive the call
 };
 
+// What ended a solve before it had done all it would have done: its attempts at the targets, the
+// comparison of Options::compare_routes_above, or step 7.
+enum class Interruption {
+  none,          // nothing: it ran to its end (a success, or every attempt failed)
+  time_limit,    // Options::time_limit_s
+  stop_request,  // Options::stop_requested (it wins when both have come)
+};
+
 struct Result {
   bool success = false;        // certified: injective and every constraint met
   std::string message;         // what happened, or what is left when success is false
-  Interruption interruption = Interruption::none;  // what cut the solve short, if anything
-                               // (stage.hpp); also named at the start of the message
+  Interruption interruption = Interruption::none;  // also named at the start of the message
   std::vector<std::string> warnings;  // about the input, e.g. vertices of no face (set to (0, 0))
   Eigen::MatrixX2d uv;         // the best layout found, n×2 (also on failure)
   Certificate certificate;     // verify() of uv

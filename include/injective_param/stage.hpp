@@ -8,12 +8,7 @@
 //                 leave that duration in step_seconds for the next loop's first iteration.
 //                 `stop_requested` (Options::stop_requested), when it reads true, stops them as
 //                 the deadline does; `cancelled` too, for a result that is not wanted (solve()
-//                 drops an attempt run alongside one that certified first). `interruption`,
-//                 when set, keeps the first of the two that stopped a stage: the deadline or the
-//                 request.
-//   Interruption  what ended a solve before it had done all it would have done (its attempts at
-//                 the targets, the comparison of Options::compare_routes_above, or step 7):
-//                 Result::interruption.
+//                 drops an attempt run alongside one that certified first).
 #pragma once
 
 #include <atomic>
@@ -37,12 +32,6 @@ struct StageStats {
   bool stopped_by_time = false;  // by the deadline or a stop request (StageControl::expired())
 };
 
-enum class Interruption {
-  none,          // nothing: it ran to its end (a success, or every attempt failed)
-  time_limit,    // Options::time_limit_s
-  stop_request,  // Options::stop_requested
-};
-
 struct StageControl {
   using Clock = std::chrono::steady_clock;
   Clock::time_point deadline = Clock::time_point::max();
@@ -54,27 +43,14 @@ struct StageControl {
   mutable double step_seconds = 0;
   const std::atomic<bool>* stop_requested = nullptr;  // optional: true = stop now as at the deadline
   const std::atomic<bool>* cancelled = nullptr;  // optional: true = stop now, the result is not wanted
-  // Optional, shared by copies: set once, by the first call below that finds the deadline passed
-  // or a stop requested, so that a request that comes after the deadline stopped the stages (or
-  // the reverse) does not rename the cause.
-  std::atomic<Interruption>* interruption = nullptr;
 
-  bool expired() const { return expires_within(0); }
+  bool expired() const { return is_cancelled() || is_stop_requested() || Clock::now() >= deadline; }
   // True when work expected to take `seconds` would end past the deadline (expires_within(0) is
   // expired()): a loop whose steps are long (a SCAF iteration at 288k vertices takes 4–6 s)
   // asks this with its last step's duration, so that it stops before the deadline, not after.
   bool expires_within(double seconds) const {
-    if (is_cancelled()) return true;
-    const Interruption cause = is_stop_requested() ? Interruption::stop_request
-                               : std::chrono::duration<double>(deadline - Clock::now()).count() <= seconds
-                                   ? Interruption::time_limit
-                                   : Interruption::none;
-    if (cause == Interruption::none) return false;
-    if (interruption) {
-      Interruption none = Interruption::none;
-      interruption->compare_exchange_strong(none, cause);
-    }
-    return true;
+    return is_cancelled() || is_stop_requested() ||
+           std::chrono::duration<double>(deadline - Clock::now()).count() <= seconds;
   }
   bool is_cancelled() const { return cancelled && cancelled->load(std::memory_order_relaxed); }
   bool is_stop_requested() const { return stop_requested && stop_requested->load(std::memory_order_relaxed); }
