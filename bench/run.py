@@ -310,7 +310,7 @@ def run_case(case, corpus_dir, run_dir, cli, time_limit, grace, rss_helper, solv
     if report:
         stages = report.get("stages") or []
         r.update(stage_columns(stages))
-        r["stopped_by_time"] = int(report.get("interruption", "none") != "none")
+        r["stopped_by_time"] = int(report.get("interruption") == "time_limit")
         r["solver_seconds"] = report.get("seconds", "")
         r["solver_certified"] = int(bool(report.get("success")))
         for key in ("flips_after_move", "remesh_rounds", "initial_energy", "energy"):

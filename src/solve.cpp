@@ -98,6 +98,7 @@ struct Pipeline {
   StageStats step7;                // step 7 of the layout constrain() returned certified
   bool comparison_cut_short = false;  // the deadline or a stop request ended optimize_and_compare's
                                       // comparison before its last attempt was taken, or in one
+  bool comparison_skipped = false;  // ... or kept it from starting
   bool progress_threw = false;     // Options::progress threw: its exception is the caller's
 
   void record(StageStats stats) {
@@ -529,9 +530,13 @@ struct Pipeline {
     };
     step7 = optimize(best, control);
     record(StageStats(step7));
-    if (options.compare_routes_above <= 0 || control.expired() ||
+    if (options.compare_routes_above <= 0 ||
         !(step7.energy_after > options.compare_routes_above * symmetric_dirichlet(mesh_rest, F, P_fitted)))
       return;
+    if (control.expired()) {  // a comparison was due, but no time is left for it
+      comparison_skipped = true;
+      return;
+    }
     // The first pull of every route and step rule still to come, the winner's own pair aside
     // (its later strengths, and those of the others, lowered no energy more on the benchmark).
     const Attempt& winner = attempts[won];
@@ -745,7 +750,11 @@ struct Pipeline {
       return finish(layout, std::string("stopped, a stage could not go on: ") + e.what(), start);
     }
     if (flips > 0) {
-      std::string why = control.expired() ? interrupted() : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
+      // Cut short: a stage stopped early (on the deadline, or on its prediction that its next
+      // step would pass it), or attempts were left unstarted (the deadline had passed).
+      const bool cut = control.expired() || std::any_of(result.stages.begin(), result.stages.end(),
+                                                        [](const StageStats& stage) { return stage.stopped_by_time; });
+      std::string why = cut ? interrupted() : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
       return finish(UV, why, start, fewest);
     }
     // 7. (in optimize_and_compare) lowered the distortion with the constrained vertices fixed,
@@ -754,8 +763,8 @@ struct Pipeline {
     std::string cut_short;
     if (step7.stopped_by_time)
       cut_short = interrupted() + (step7.iterations == 0 ? " before" : " during") + " distortion optimization";
-    else if (comparison_cut_short)
-      cut_short = interrupted() + " while comparing other routes' layouts";
+    else if (comparison_cut_short || comparison_skipped)
+      cut_short = interrupted() + (comparison_skipped ? " before" : " while") + " comparing other routes' layouts";
     return finish(UV, cut_short, start);
   }
 };

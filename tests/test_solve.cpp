@@ -878,6 +878,24 @@ TEST_CASE("solve: a stop request ends the solve with the best layout so far", "[
     CHECK_THAT(result.message, Catch::StartsWith("stopped on request while comparing other routes' layouts; certified"));
   }
 
+  SECTION("requested as step 7 ends, before a comparison that was due: certified, the skip named") {
+    const ConstraintMap scattered = saddle_scattered(e);
+    std::atomic<bool> stop{false};
+    Options options;
+    options.compare_routes_above = 1e-9;  // every success is compared
+    options.stop_requested = &stop;
+    options.progress = [&](const Progress& p) {
+      if (p.stage == "sd_optimizer" && p.fraction == 1) stop = true;
+    };
+    const Result result = solve(e.data.V, e.data.F, scattered, options);
+    REQUIRE(stop);
+    require_certified(e, scattered, result);
+    CHECK(result.interruption == Interruption::stop_request);
+    CHECK_THAT(result.message, Catch::StartsWith("stopped on request before comparing other routes' layouts; certified"));
+    REQUIRE(!result.stages.empty());
+    CHECK(result.stages.back().stage == "sd_optimizer");  // no compared attempt after it
+  }
+
   SECTION("requested during step 7: the certified layout, with the stop named") {
     const Example b = load("bumpy_square.obj");
     const ConstraintMap swapped = swapped_pair(b);

@@ -128,7 +128,8 @@ struct Options {  // the measurements behind the defaults that are ours: docs/de
 enum class Interruption {
   none,          // nothing: it ran to its end (a success, or every attempt failed)
   time_limit,    // Options::time_limit_s
-  stop_request,  // Options::stop_requested (it wins when both have come)
+  stop_request,  // Options::stop_requested, as read when the solve ends: it wins when both
+                 // have come by then, whichever came first
 };
 
 struct Result {
