@@ -1477,9 +1477,10 @@ void write_in_place(const std::string& path, const std::string& content, int ext
 // descriptors (/dev/stdout, /dev/fd/3) is written through it, where it stands: opened anew it
 // would be truncated under the shell's `>>`, or be another file than the descriptor's. A FIFO or
 // a character device (/dev/null) is written in place: a rename would replace it.
-// Several files are written in three passes, so that one that cannot be written (a full disk)
-// leaves the regular files as they were: every temporary, then every descriptor, FIFO or device,
-// then the renames and in-place rewrites.
+// Several files are written in passes, so that a regular file that cannot be written (a full
+// disk) leaves the others as they were: every temporary in full, then the in-place rewrites, then
+// the renames, and last every descriptor, FIFO or device, so that a reader of one of those finds
+// the files in place (as when they were written one after the other).
 namespace {
 
 class FileBatch {
@@ -1490,13 +1491,15 @@ class FileBatch {
       if (!file.temporary.empty()) std::filesystem::remove(file.temporary, ignored);
   }
 
-  // The first pass, one file at a time; commit() makes the other two.
+  // The first pass, one file at a time; commit() makes the others.
   void add(const std::string& path, const std::string& content) { stage(TextFile{path, content}); }
   void commit() {
     for (Pending& file : files_)
-      if (file.stream) write_stream(file);
+      if (file.in_place) write_in_place(file.file.path, file.file.content, O_TRUNC);
     for (Pending& file : files_)
-      if (!file.stream) land(file);
+      if (!file.stream && !file.in_place) land(file);
+    for (Pending& file : files_)
+      if (file.stream) write_stream(file);
   }
 
  private:
@@ -1507,12 +1510,12 @@ class FileBatch {
   struct Pending {
     explicit Pending(TextFile f) : file(f) {}
     TextFile file;
-    bool stream = false;       // a descriptor, FIFO or device: written in the second pass
-    std::string temporary;     // renamed over `target` in the third pass ("" once renamed)
+    bool stream = false;       // a descriptor, FIFO or device: written in the last pass
+    std::string temporary;     // renamed over `target` ("" once renamed or removed)
     std::filesystem::path target;
     bool rewritable = false;   // an existing writable file: rewritten in place where its
                                // directory refuses the temporary or the rename
-    bool in_place = false;     // no temporary could be made: rewritten in place in the third pass
+    bool in_place = false;     // no temporary could be made: rewritten in place, before the renames
   };
 
   static std::string cannot_write(const TextFile& file) { return "cannot write '" + file.path + "'"; }
@@ -1564,7 +1567,6 @@ class FileBatch {
 
   static void land(Pending& pending) {
     const TextFile& file = pending.file;
-    if (pending.in_place) return write_in_place(file.path, file.content, O_TRUNC);
     std::error_code ec;
     std::filesystem::rename(pending.temporary, pending.target, ec);
     if (!ec) {
@@ -1572,6 +1574,10 @@ class FileBatch {
       return;
     }
     if (!(pending.rewritable && refused(ec.value()))) fail(cannot_write(file), ec.message());
+    // The temporary goes first: the disk may not hold both.
+    std::error_code ignored;
+    std::filesystem::remove(pending.temporary, ignored);
+    pending.temporary.clear();
     write_in_place(file.path, file.content, O_TRUNC);
   }
 

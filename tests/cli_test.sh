@@ -148,9 +148,10 @@ for signal in INT TERM; do
     ok || ko "SIG$signal: the report does not say stopped on request"
   expect 2 "^NOT injective" -- "$CLI" check "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" "$TMP/stopped.obj"
 done
-# --time-limit cuts the same solve short, and the report says which of the two did.
+# --time-limit cuts the same solve short (it takes seconds in full), and the report says which of
+# the two did.
 expect 2 "^FAILED: time limit reached: " -- "$CLI" solve "$TMP/clockwise_link.obj" "$TMP/clockwise_link.constraints" \
-  -o "$TMP/limited.obj" --report "$TMP/limited.json" --time-limit 0.5
+  -o "$TMP/limited.obj" --report "$TMP/limited.json" --time-limit 0.05
 grep -q '"interruption": "time_limit"' "$TMP/limited.json" && ok || ko "the report does not name the time limit"
 # A second signal, of either kind, ends the program at once, whichever of solve()'s threads each
 # lands on: both are sent while the process is stopped, so that the stop cannot finish between
@@ -208,14 +209,18 @@ expect 2 "^NOT injective: [1-9][0-9]* flipped.*max constraint residual 0 " -- "$
 expect 1 "^error: .*is the input file" -- "$CLI" solve "$TMP/input.obj" "$EX/no_constraints.txt" -o "$TMP/input.obj"
 expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.obj" --report "$TMP/a.obj"
 # -o writes OBJ: a name promising OFF or PLY is refused before any work, and no file appears.
-# An output that cannot be written when the files are (a full disk; here /dev/full) leaves the
-# others' old files as they were, and creates none.
-if [ -e /dev/full ]; then
-  echo "old" >"$TMP/kept.obj"
-  rm -f "$TMP/kept.svg"
-  expect 1 "^error: cannot write '/dev/full': No space left on device" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/kept.obj" --report /dev/full --svg "$TMP/kept.svg"
-  [ "$(cat "$TMP/kept.obj")" = "old" ] && [ ! -e "$TMP/kept.svg" ] && ok || ko "an output that could not be written left another replaced or created"
-fi
+# An output that cannot be written in full (a full disk; here a file-size limit of 40 blocks, which
+# the 5 KB report fits in and the 200 KB OBJ does not) leaves the others' old files, and creates none.
+echo "old" >"$TMP/kept.json"
+rm -f "$TMP/kept.obj" "$TMP/kept.svg"
+(trap '' XFSZ; ulimit -f 40; "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/kept.obj" \
+  --report "$TMP/kept.json" --svg "$TMP/kept.svg" >"$TMP/kept.out" 2>&1)
+rc=$?
+[ "$rc" -eq 1 ] && grep -q "^error: cannot write '$TMP/kept.obj': File too large" "$TMP/kept.out" && ok ||
+  ko "a file too large to write: exit $rc, $(cat "$TMP/kept.out")"
+[ "$(cat "$TMP/kept.json")" = "old" ] && [ ! -e "$TMP/kept.obj" ] && [ ! -e "$TMP/kept.svg" ] && ok ||
+  ko "an output that could not be written left another replaced or created"
+[ -z "$(ls -A "$TMP" | grep '^\.injective-param-.*\.tmp$')" ] && ok || ko "a temporary file was left behind"
 expect 1 "^error: -o writes an OBJ file .*'$TMP/a.OFF' is named as off; name it .obj" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/a.OFF"
 expect 1 "^error: -o writes an OBJ file .*named as ply" -- "$CLI" tutte "$EX/saddle.obj" -o "$TMP/a.ply"
 if [ ! -e "$TMP/a.OFF" ] && [ ! -e "$TMP/a.ply" ]; then ok; else ko "a refused -o name was written"; fi

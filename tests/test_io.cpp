@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <csignal>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -22,6 +23,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <sys/resource.h>
 
 namespace fs = std::filesystem;
 using namespace injective_param;
@@ -532,7 +535,25 @@ TEST_CASE("write_text_file keeps a symbolic link a link, to the new content; wri
   REQUIRE_THROWS_WITH(write_text_file(dir.name(std::string(NAME_MAX + 1, 'n')), "x"), Contains("File name too long"));
 }
 
-TEST_CASE("write_text_files replaces no file when one of them cannot be written", "[io]") {
+// While it lives, files of more than `bytes` cannot be written: a write past it fails with EFBIG,
+// as one on a full disk fails with ENOSPC (SIGXFSZ, which would end the process, is ignored).
+struct FileSizeLimit {
+  rlimit before{};
+  void (*handler)(int) = SIG_DFL;
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &before);
+    handler = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = before;
+    limit.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &limit);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &before);
+    std::signal(SIGXFSZ, handler);
+  }
+};
+
+TEST_CASE("write_text_files replaces no file when one of them cannot be written in full", "[io]") {
   TempDir dir;
   const std::string a = dir.file("a.txt", "old a\n"), b = dir.file("b.txt", "old b\n");
   const std::string fresh = dir.name("fresh.txt");
@@ -540,21 +561,28 @@ TEST_CASE("write_text_files replaces no file when one of them cannot be written"
     std::ifstream in(path);
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
-  // /dev/full takes no byte (ENOSPC), as a full disk would: written before any file is replaced.
-  if (fs::exists("/dev/full")) {
-    REQUIRE_THROWS_WITH(write_text_files({{a, "new a\n"}, {"/dev/full", "x"}, {fresh, "new\n"}, {b, "new b\n"}}),
-                        Contains("cannot write '/dev/full'") && Contains("No space left on device"));
-    CHECK(content(a) == "old a\n");
-    CHECK(content(b) == "old b\n");
-    CHECK(!fs::exists(fresh));
+  const std::string large(100000, 'x');
+  {
+    const FileSizeLimit limit(10000);
+    REQUIRE_THROWS_WITH(write_text_files({{a, "new a\n"}, {fresh, "new\n"}, {b, large}}),
+                        Contains("cannot write '" + b + "'") && Contains("File too large"));
   }
+  CHECK(content(a) == "old a\n");
+  CHECK(content(b) == "old b\n");
+  CHECK(!fs::exists(fresh));
+  CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 2);  // no temporary left
   // A name that cannot be written, after one that can: found before anything is replaced either.
   REQUIRE_THROWS_WITH(write_text_files({{a, "new a\n"}, {dir.name("no/such/dir/c.txt"), "c"}}),
                       Contains("no/such/dir/c.txt") && Contains("No such file or directory"));
   CHECK(content(a) == "old a\n");
-  CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 2);  // no temporary left
-  write_text_files({{a, "new a\n"}, {fresh, "new\n"}, {"/dev/null", "gone"}});
-  CHECK(content(a) == "new a\n");
+  // Streams come last, once the files are in place: /dev/full (ENOSPC) fails after them.
+  if (fs::exists("/dev/full")) {
+    REQUIRE_THROWS_WITH(write_text_files({{"/dev/full", "x"}, {a, "new a\n"}}),
+                        Contains("cannot write '/dev/full'") && Contains("No space left on device"));
+    CHECK(content(a) == "new a\n");
+  }
+  write_text_files({{a, "newer a\n"}, {fresh, "new\n"}, {"/dev/null", "gone"}});
+  CHECK(content(a) == "newer a\n");
   CHECK(content(fresh) == "new\n");
   CHECK(std::distance(fs::directory_iterator(dir.path), fs::directory_iterator()) == 3);
 }

@@ -42,12 +42,13 @@
 //                            character device (/dev/null): in place. A FIFO with no reader, a
 //                            directory, a block device or a closed descriptor is an InputError.
 //   write_text_files({{path, text}, ...})   several files as write_text_file writes each, all or
-//                            none where it can: every regular file's temporary is written first,
-//                            then every descriptor, FIFO or device, and only then are the
-//                            temporaries renamed over their files, so that one output that cannot
-//                            be written (a full disk, /dev/full) leaves the regular files as they
-//                            were (a rename or in-place rewrite refused in the last pass can still
-//                            leave the ones before it replaced).
+//                            none where it can: every regular file's temporary is written in full
+//                            before any replaces its file, so that one that cannot be written (a
+//                            full disk) leaves the others as they were; then the files rewritten
+//                            in place (where the directory takes no temporary: a failure there
+//                            cuts that file), the renames, and last every descriptor, FIFO or
+//                            device (a reader of one finds the files in place; one that fails,
+//                            such as /dev/full, fails after the files were replaced).
 //   text = obj_text(V, F, UV, path)   what write_obj writes to `path` (named in its errors).
 //   written_path(path)       the regular file write_text_file(path) replaces or creates: `path`
 //                            made absolute, its symbolic links followed (a dangling link's target
