@@ -105,6 +105,11 @@ struct Pipeline {
     result.stages.push_back(std::move(stats));
   }
 
+  // Whether the deadline or a stop request (or its prediction) ended one of `stages` early.
+  static bool any_stopped_by_time(const std::vector<StageStats>& stages) {
+    return std::any_of(stages.begin(), stages.end(), [](const StageStats& stage) { return stage.stopped_by_time; });
+  }
+
   // work() with its progress reported within share `part` of `parts` equal shares of its stage, so
   // that a stage run in parts (flip removal's and remeshing's rounds, a pull's legs) never reports
   // going back.
@@ -566,9 +571,7 @@ struct Pipeline {
         [&](int k, Outcome& out) {
           if (out.flips == 0 && out.stages.back().energy_after < step7.energy_after)
             step7 = out.stages.back(), best = std::move(out.P);
-          comparison_cut_short = comparison_cut_short ||
-                                 std::any_of(out.stages.begin(), out.stages.end(),
-                                             [](const StageStats& stage) { return stage.stopped_by_time; });
+          comparison_cut_short = comparison_cut_short || any_stopped_by_time(out.stages);
           step_seconds = absorb(out);
           taken = k, ++outcomes;
           return true;
@@ -752,8 +755,7 @@ struct Pipeline {
     if (flips > 0) {
       // Cut short: a stage stopped early (on the deadline, or on its prediction that its next
       // step would pass it), or attempts were left unstarted (the deadline had passed).
-      const bool cut = control.expired() || std::any_of(result.stages.begin(), result.stages.end(),
-                                                        [](const StageStats& stage) { return stage.stopped_by_time; });
+      const bool cut = control.expired() || any_stopped_by_time(result.stages);
       std::string why = cut ? interrupted() : "flips remain after " + std::to_string(result.remesh_rounds) + " remesh round(s)";
       return finish(UV, why, start, fewest);
     }
