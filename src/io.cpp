@@ -1511,6 +1511,7 @@ class FileBatch {
     explicit Pending(TextFile f) : file(f) {}
     TextFile file;
     bool stream = false;       // a descriptor, FIFO or device: written in the last pass
+    int descriptor = -1;       // the descriptor a stream names (descriptor_alias), written through
     std::string temporary;     // renamed over `target` ("" once renamed or removed)
     std::filesystem::path target;
     bool rewritable = false;   // an existing writable file: rewritten in place where its
@@ -1526,7 +1527,7 @@ class FileBatch {
     const std::string& path = file.path;
     if (const int fd = descriptor_alias(path); fd >= 0) {
       if (const std::string problem = descriptor_problem(fd); !problem.empty()) fail(cannot_write(file), problem);
-      pending.stream = true;
+      pending.stream = true, pending.descriptor = fd;
       return;
     }
     struct stat st {};
@@ -1558,8 +1559,8 @@ class FileBatch {
 
   static void write_stream(const Pending& pending) {
     const TextFile& file = pending.file;
-    if (const int fd = descriptor_alias(file.path); fd >= 0) {
-      if (const int error = write_all(fd, file.content)) fail(cannot_write(file), std::strerror(error));
+    if (pending.descriptor >= 0) {
+      if (const int error = write_all(pending.descriptor, file.content)) fail(cannot_write(file), std::strerror(error));
     } else {
       write_in_place(file.path, file.content, 0);
     }
