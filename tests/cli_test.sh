@@ -213,7 +213,7 @@ expect 1 "^error: .*two outputs" -- "$CLI" solve "$EX/saddle.obj" "$EX/saddle.co
 # the 5 KB report fits in and the 200 KB OBJ does not) leaves the others' old files, and creates none.
 echo "old" >"$TMP/kept.json"
 rm -f "$TMP/kept.obj" "$TMP/kept.svg"
-(trap '' XFSZ; ulimit -f 40; "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/kept.obj" \
+(ulimit -f 40; "$CLI" solve "$EX/saddle.obj" "$EX/saddle.constraints" -o "$TMP/kept.obj" \
   --report "$TMP/kept.json" --svg "$TMP/kept.svg" >"$TMP/kept.out" 2>&1)
 rc=$?
 [ "$rc" -eq 1 ] && grep -q "^error: cannot write '$TMP/kept.obj': File too large" "$TMP/kept.out" && ok ||
